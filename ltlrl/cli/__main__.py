@@ -1,0 +1,7 @@
+"""``python -m ltlrl.cli``."""
+
+import sys
+
+from ltlrl.cli import main
+
+sys.exit(main())

@@ -1,0 +1,146 @@
+"""Learning settings: one frozen, keyword-only dataclass with documented defaults (``LearnConfig``).
+
+It lives outside ``ltlrl.learning`` so that scenario files (``ltlrl.envs``) can validate their
+``[learning]`` table without importing the learner.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["SHAPINGS", "LearnConfig"]
+
+#: The shaping modes: potential-based (default), the paper's level reward, or none.
+SHAPINGS = ("potential", "paper", "none")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LearnConfig:
+    """Hyperparameters of LCgMQL. Every field has a documented default; all are keyword-only.
+
+    Attributes
+    ----------
+    gamma : float
+        Discount factor per time step, in (0, 1). An option lasting ``k`` steps is discounted by
+        ``gamma**k`` (SMDP). The paper used 0.9.
+    alpha : float
+        Learning rate of the Q updates, in (0, 1].
+    epsilon : float
+        Exploration rate of the epsilon-greedy choice at the start of learning.
+    epsilon_min : float
+        Exploration rate reached after ``epsilon_decay_steps`` steps (linear decay).
+    epsilon_decay_steps : int
+        Steps over which epsilon decays linearly from ``epsilon`` to ``epsilon_min``.
+    replay_size : int
+        Capacity N of the replay memory (transitions).
+    batch_size : int
+        K, transitions replayed per environment step (the paper: 32).
+    episode_length : int
+        Maximum steps per episode; the episode is then truncated (bootstrapping) and reset.
+    max_steps : int
+        Budget of environment steps when stopping early on a checked plan.
+    fixed_steps : int or None
+        When set, run exactly this many steps (the paper's fixed protocol) and do not stop early.
+    check_every : int
+        Every M steps, extract the greedy policy and check it cheaply.
+    stable_checks : int
+        Stop once the checked plan holds and has been unchanged for this many consecutive checks.
+    shaping : str
+        ``"potential"`` (default: F = gamma^k Phi(q') - Phi(q), keeps optimal policies),
+        ``"paper"`` (scale x level of the new automaton state) or ``"none"``.
+    shaping_scale : float
+        Phi(q) = shaping_scale x level(q). The paper used 50.
+    accept_reward : float
+        Reward for each arrival in an accepting automaton state.
+    dead_penalty : float
+        Reward (negative) for entering a dead automaton state (one that cannot reach acceptance);
+        the episode then ends.
+    step_cost : float
+        Reward added per time step (negative: a cost), so shorter plans are preferred.
+    use_options : bool
+        Offer the scenario's options besides the primitive actions (``--no-options`` turns off).
+    """
+
+    gamma: float = 0.95
+    alpha: float = 0.5
+    epsilon: float = 0.3
+    epsilon_min: float = 0.05
+    epsilon_decay_steps: int = 20_000
+    replay_size: int = 20_000
+    batch_size: int = 32
+    episode_length: int = 200
+    max_steps: int = 200_000
+    fixed_steps: int | None = None
+    check_every: int = 500
+    stable_checks: int = 2
+    shaping: str = "potential"
+    shaping_scale: float = 1.0
+    accept_reward: float = 1.0
+    dead_penalty: float = -1.0
+    step_cost: float = -0.01
+    use_options: bool = True
+
+    def __post_init__(self) -> None:
+        problems = self.problems()
+        if problems:
+            raise ValueError("; ".join(problems))
+
+    def problems(self) -> list[str]:
+        """Return a list of human-readable range problems (empty when the config is valid)."""
+        out: list[str] = []
+        if not 0.0 < self.gamma < 1.0:
+            out.append(f"gamma must be in (0, 1), got {self.gamma}")
+        if not 0.0 < self.alpha <= 1.0:
+            out.append(f"alpha must be in (0, 1], got {self.alpha}")
+        for name in ("epsilon", "epsilon_min"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                out.append(f"{name} must be in [0, 1], got {v}")
+        for name in ("replay_size", "batch_size", "episode_length", "max_steps", "check_every",
+                     "stable_checks", "epsilon_decay_steps"):
+            v = getattr(self, name)
+            if v < 1:
+                out.append(f"{name} must be a positive integer, got {v}")
+        if self.fixed_steps is not None and self.fixed_steps < 1:
+            out.append(f"fixed_steps must be a positive integer, got {self.fixed_steps}")
+        if self.shaping not in SHAPINGS:
+            out.append(f"shaping must be one of {', '.join(SHAPINGS)}, got {self.shaping!r}")
+        return out
+
+    @classmethod
+    def field_types(cls) -> dict[str, tuple[type, ...]]:
+        """The accepted Python types of each field (for validating scenario files)."""
+        out: dict[str, tuple[type, ...]] = {}
+        for f in dataclasses.fields(cls):
+            t = str(f.type)
+            if t.startswith("bool"):
+                out[f.name] = (bool,)
+            elif t.startswith("int | None"):
+                out[f.name] = (int, type(None))
+            elif t.startswith("int"):
+                out[f.name] = (int,)
+            elif t.startswith("float"):
+                out[f.name] = (float, int)
+            else:
+                out[f.name] = (str,)
+        return out
+
+    def replace(self, **changes: Any) -> LearnConfig:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The settings as a plain JSON-ready dict."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> LearnConfig:
+        """Build from a mapping of field names (unknown names raise ``KeyError``)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = [k for k in values if k not in names]
+        if unknown:
+            raise KeyError(unknown[0])
+        return cls(**dict(values))

@@ -1,0 +1,117 @@
+"""The exception tree of ltlrl: one base class, narrow subclasses that also refine a built-in."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+__all__ = [
+    "BackendUnavailable",
+    "DependencyNotInstalled",
+    "FormulaSyntaxError",
+    "HoaError",
+    "InconsistencyError",
+    "InvalidAutomatonError",
+    "LtlrlError",
+    "PolicyError",
+    "RunDirError",
+    "ScenarioError",
+    "UnknownPropositionError",
+    "did_you_mean",
+]
+
+
+def did_you_mean(given: str, known: Iterable[str]) -> str:
+    """Return ``" (did you mean 'x'?)"`` for the closest known name, or ``""``.
+
+    Examples
+    --------
+    >>> did_you_mean("gaol1", ["goal1", "goal2", "obs"])
+    " (did you mean 'goal1'?)"
+    >>> did_you_mean("zzz", ["goal1"])
+    ''
+    """
+    matches = difflib.get_close_matches(given, list(known), n=1, cutoff=0.6)
+    return f" (did you mean {matches[0]!r}?)" if matches else ""
+
+
+class LtlrlError(Exception):
+    """Base class of every error ltlrl raises on purpose (bad input, missing backend, ...)."""
+
+
+class FormulaSyntaxError(LtlrlError, ValueError):
+    """An LTL formula that does not parse.
+
+    ``position`` is the 0-based character offset of the problem in ``text``; the message shows the
+    formula with a caret under that position.
+    """
+
+    def __init__(self, message: str, text: str, position: int) -> None:
+        self.text = text
+        self.position = position
+        self.reason = message
+        caret = " " * position + "^"
+        super().__init__(f"{message} at position {position}:\n  {text}\n  {caret}")
+
+
+class UnknownPropositionError(LtlrlError, KeyError):
+    """A proposition that the context (scenario, automaton) does not define."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class ScenarioError(LtlrlError, ValueError):
+    """A scenario file that is malformed or inconsistent; the message names file, line and column."""
+
+    def __init__(self, message: str, *, source: str = "<scenario>", line: int | None = None,
+                 column: int | None = None) -> None:
+        self.source = source
+        self.line = line
+        self.column = column
+        self.reason = message
+        where = source
+        if line is not None:
+            where += f":{line}"
+            if column is not None:
+                where += f":{column}"
+        super().__init__(f"{where}: {message}")
+
+
+class InvalidAutomatonError(LtlrlError, ValueError):
+    """A Büchi automaton whose parts do not fit together (unknown state, guard over unknown AP, ...)."""
+
+
+class HoaError(InvalidAutomatonError):
+    """A HOA file that is malformed or describes something a state-based Büchi automaton cannot hold."""
+
+    def __init__(self, message: str, *, line: int | None = None, column: int | None = None) -> None:
+        self.line = line
+        self.column = column
+        self.reason = message
+        where = "HOA"
+        if line is not None:
+            where += f" line {line}"
+            if column is not None:
+                where += f", column {column}"
+        super().__init__(f"{where}: {message}")
+
+
+class PolicyError(LtlrlError, ValueError):
+    """A policy file (policy.json) that does not follow the documented schema."""
+
+
+class RunDirError(LtlrlError, ValueError):
+    """A run directory that is missing, incomplete, or would be overwritten."""
+
+
+class BackendUnavailable(LtlrlError, ImportError):
+    """An optional backend (Spot, Storm) that is not installed; the message says how to install it."""
+
+
+class DependencyNotInstalled(LtlrlError, ImportError):
+    """An optional Python dependency (matplotlib, gymnasium, ...) that is missing; says how to install it."""
+
+
+class InconsistencyError(LtlrlError, RuntimeError):
+    """Two independent checks disagreed: a bug in ltlrl, reported loudly (CLI exit code 3)."""
