@@ -25,6 +25,10 @@ from ltlrl.ltl.formula import (
     is_propositional,
     subformulas,
 )
+from ltlrl.ltl.normal import is_nnf, nnf, simplify, structurally_equal
+from ltlrl.ltl.parser import parse
+from ltlrl.ltl.printer import quote_ap, to_string
+from ltlrl.ltl.semantics import LassoWord, Letter, Word, evaluate, evaluate_positions, holds
 
 __all__ = [
     "FALSE",
@@ -38,6 +42,8 @@ __all__ = [
     "Formula",
     "Globally",
     "Implies",
+    "LassoWord",
+    "Letter",
     "Next",
     "Not",
     "Or",
@@ -46,8 +52,19 @@ __all__ = [
     "UnaryOp",
     "Until",
     "WeakUntil",
+    "Word",
     "Xor",
     "atoms",
+    "evaluate",
+    "evaluate_positions",
+    "holds",
+    "is_nnf",
     "is_propositional",
+    "nnf",
+    "parse",
+    "quote_ap",
+    "simplify",
+    "structurally_equal",
     "subformulas",
+    "to_string",
 ]
