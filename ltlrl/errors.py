@@ -16,6 +16,7 @@ __all__ = [
     "PolicyError",
     "RunDirError",
     "ScenarioError",
+    "UnknownBackendError",
     "UnknownPropositionError",
     "did_you_mean",
 ]
@@ -95,6 +96,10 @@ class HoaError(InvalidAutomatonError):
             if column is not None:
                 where += f", column {column}"
         super().__init__(f"{where}: {message}")
+
+
+class UnknownBackendError(LtlrlError, ValueError):
+    """A backend name that is not one of the known backends (or ``"auto"``)."""
 
 
 class PolicyError(LtlrlError, ValueError):

@@ -1,0 +1,113 @@
+"""Büchi automata for LTL: the automaton, translation backends, HOA/JSON/DOT I/O, SCCs, progress levels."""
+
+from __future__ import annotations
+
+import importlib.util
+
+from ltlrl.automata.buchi import BuchiAutomaton, Edge, Label, reachable_states
+from ltlrl.automata.levels import distance_to_acceptance, progress_levels, sccs
+from ltlrl.errors import UnknownBackendError
+from ltlrl.ltl.formula import Formula
+
+__all__ = [
+    "BACKENDS",
+    "BuchiAutomaton",
+    "Edge",
+    "Label",
+    "available_backends",
+    "distance_to_acceptance",
+    "from_hoa",
+    "progress_levels",
+    "reachable_states",
+    "sccs",
+    "translate",
+]
+
+#: The translation backends ``translate`` accepts (besides ``"auto"``).
+BACKENDS = ("builtin", "spot")
+
+
+def _spot_installed() -> bool:
+    """True when ``import spot`` works (a module found but failing to import counts as missing)."""
+    try:
+        if importlib.util.find_spec("spot") is None:
+            return False
+    except (ImportError, ValueError):  # pragma: no cover - broken installs
+        return False
+    try:
+        import spot  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def available_backends() -> tuple[str, ...]:
+    """The backends usable here: ``("builtin",)`` plus ``"spot"`` when Spot's Python bindings import.
+
+    Examples
+    --------
+    >>> "builtin" in available_backends()
+    True
+    """
+    return ("builtin", "spot") if _spot_installed() else ("builtin",)
+
+
+def translate(formula: Formula | str, *, backend: str = "auto") -> BuchiAutomaton:
+    """Translate an LTL formula into a state-based Büchi automaton accepting exactly its models.
+
+    Parameters
+    ----------
+    formula : Formula or str
+        A formula, or its text in Spot's syntax (parsed with :func:`ltlrl.ltl.parse`).
+    backend : {"auto", "builtin", "spot"}
+        ``"spot"`` uses Spot (``spot.translate(f, "Buchi", "state", "small", "high")``) and raises
+        :class:`~ltlrl.errors.BackendUnavailable` when it is not installed; ``"builtin"`` uses ltlrl's own
+        translator; ``"auto"`` uses Spot when it imports, else the built-in translator.
+
+    Returns
+    -------
+    BuchiAutomaton
+        Its ``aps`` are the formula's atomic propositions; its ``name`` is the formula text.
+
+    Raises
+    ------
+    FormulaSyntaxError
+        When ``formula`` is a string that does not parse.
+    UnknownBackendError
+        For a backend name that is not one of the choices (the message lists them).
+
+    Examples
+    --------
+    >>> aut = translate("G F a", backend="builtin")
+    >>> aut.accepts([], [{"a"}]), aut.accepts([{"a"}], [set()])
+    (True, False)
+    """
+    if isinstance(formula, str):
+        from ltlrl.ltl import parse
+
+        formula = parse(formula)
+    if not isinstance(formula, Formula):
+        raise TypeError(f"translate expects a Formula or a string, got {type(formula).__name__}")
+    if backend == "auto":
+        backend = "spot" if _spot_installed() else "builtin"
+    if backend == "builtin":
+        from ltlrl.automata._builtin import translate_builtin
+
+        return translate_builtin(formula)
+    if backend == "spot":
+        from ltlrl.automata._spot import translate_spot
+
+        return translate_spot(formula)
+    from ltlrl.errors import did_you_mean
+
+    raise UnknownBackendError(
+        f"unknown translation backend {backend!r}{did_you_mean(str(backend), BACKENDS)}; "
+        f"expected one of: auto, {', '.join(BACKENDS)}"
+    )
+
+
+def from_hoa(text: str) -> BuchiAutomaton:
+    """Read a HOA v1 automaton; see :func:`ltlrl.automata.hoa.read_hoa`."""
+    from ltlrl.automata.hoa import read_hoa
+
+    return read_hoa(text)

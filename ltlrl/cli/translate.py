@@ -1,0 +1,132 @@
+"""``ltlrl translate FORMULA``: the Büchi automaton of a formula as a summary, JSON, HOA, DOT or a picture."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_parser", "automaton_json", "pretty_json", "run", "summary"]
+
+_SUFFIXES = (".svg", ".png", ".pdf", ".dot", ".gv", ".json", ".hoa")
+
+
+def add_parser(sub: Any) -> None:
+    """Register the ``translate`` subcommand."""
+    p = sub.add_parser(
+        "translate",
+        help="translate an LTL formula into a Büchi automaton (summary, --json, --hoa, --dot, -o picture)",
+        description="Translate an LTL formula (Spot syntax) into a state-based Büchi automaton. Without a "
+        "format flag, prints a short summary. -o FILE writes FILE by its suffix: .svg/.png/.pdf (needs "
+        "Graphviz's dot), .dot/.gv, .json or .hoa.",
+    )
+    p.add_argument("formula", help="LTL formula in Spot syntax, e.g. 'F pick & F drop & G !obs'")
+    p.add_argument("--backend", default="auto", choices=("auto", "builtin", "spot"),
+                   help="translator: Spot when installed (auto), or the built-in one")
+    fmt = p.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help="print the automaton as JSON (with progress levels)")
+    fmt.add_argument("--hoa", action="store_true", help="print the automaton in the HOA v1 format")
+    fmt.add_argument("--dot", action="store_true", help="print the automaton as Graphviz DOT text")
+    p.add_argument("--levels", action="store_true",
+                   help="show progress levels (summary), draw SCC clusters with levels (--dot, -o)")
+    p.add_argument("-o", "--output", metavar="FILE",
+                   help="write to FILE (.svg .png .pdf .dot .gv .json .hoa)")
+    p.set_defaults(run=run)
+
+
+def _backend_used(requested: str) -> str:
+    from ltlrl.automata import available_backends
+
+    if requested != "auto":
+        return requested
+    return "spot" if "spot" in available_backends() else "builtin"
+
+
+def automaton_json(aut: Any, *, formula: str, backend: str) -> dict[str, Any]:
+    """``aut.to_json()`` plus ``formula``, ``backend`` and ``levels`` (state → level, null when dead)."""
+    from ltlrl.automata import progress_levels
+
+    data: dict[str, Any] = {"formula": formula, "backend": backend}
+    data.update(aut.to_json())
+    data["levels"] = {str(q): lv for q, lv in sorted(progress_levels(aut).items())}
+    return data
+
+
+def pretty_json(data: dict[str, Any]) -> str:
+    """JSON with one key per line and one edge per line (compact values; valid JSON)."""
+    parts = []
+    for key, value in data.items():
+        if key == "edges" and value:
+            inner = ",\n".join(f"    {json.dumps(e)}" for e in value)
+            parts.append(f"  {json.dumps(key)}: [\n{inner}\n  ]")
+        else:
+            parts.append(f"  {json.dumps(key)}: {json.dumps(value)}")
+    return "{\n" + ",\n".join(parts) + "\n}"
+
+
+def summary(aut: Any, *, formula: str, backend: str, levels: bool = False) -> str:
+    """A short human-readable description: sizes, flags, APs and the edges as ``q --guard--> q'``."""
+    from ltlrl.automata import progress_levels
+    from ltlrl.ltl import to_string
+
+    lines = [
+        f"formula:       {formula}",
+        f"backend:       {backend}",
+        f"states:        {aut.n_states} (initial {aut.initial})",
+        f"accepting:     {', '.join(map(str, sorted(aut.accepting))) or 'none (empty language)'}",
+        f"deterministic: {'yes' if aut.is_deterministic() else 'no'}",
+        f"complete:      {'yes' if aut.is_complete() else 'no'}",
+        f"APs:           {', '.join(aut.aps) or '(none)'}",
+    ]
+    if levels:
+        lv = progress_levels(aut)
+        lines.append("levels:        " + ", ".join(
+            f"{q}: {'dead' if v is None else v}" for q, v in sorted(lv.items())))
+    lines.append(f"edges ({len(aut.edges)}):")
+    for src, guard, dst in sorted(aut.edges, key=lambda e: (e[0], e[2])):
+        lines.append(f"  {src} --{to_string(guard)}--> {dst}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Translate, then print or write in the requested format."""
+    from ltlrl._io import atomic_write_text
+    from ltlrl.automata import progress_levels, translate
+    from ltlrl.errors import LtlrlError
+    from ltlrl.ltl import parse, to_string
+    from ltlrl.render.graphviz import render_dot
+
+    if args.output and Path(args.output).suffix.lower() not in _SUFFIXES:
+        raise LtlrlError(f"cannot write {args.output!r}: expected a file ending in {', '.join(_SUFFIXES)}")
+    formula = parse(args.formula)
+    text = to_string(formula)
+    aut = translate(formula, backend=args.backend)
+    backend = _backend_used(args.backend)
+
+    def dot_text() -> str:
+        lv = progress_levels(aut) if args.levels else None
+        return str(aut.to_dot(title=text, levels=lv))
+
+    if args.output:
+        out = Path(args.output)
+        suffix = out.suffix.lower()
+        if suffix == ".json":
+            atomic_write_text(out, pretty_json(automaton_json(aut, formula=text, backend=backend)) + "\n")
+        elif suffix == ".hoa":
+            atomic_write_text(out, aut.to_hoa())
+        else:
+            render_dot(dot_text(), out)  # raises for unknown suffixes / missing dot
+        print(f"wrote {out}", file=sys.stderr)
+        if not (args.json or args.hoa or args.dot):
+            return 0
+    if args.json:
+        print(pretty_json(automaton_json(aut, formula=text, backend=backend)))
+    elif args.hoa:
+        sys.stdout.write(aut.to_hoa())
+    elif args.dot:
+        sys.stdout.write(dot_text())
+    else:
+        print(summary(aut, formula=text, backend=backend, levels=args.levels))
+    return 0
