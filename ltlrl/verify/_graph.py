@@ -1,0 +1,175 @@
+"""Graph algorithms of the verifier over integer adjacency lists: Tarjan SCCs, BFS, shortest lassos."""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterable, Sequence
+
+__all__ = ["accepting_components", "best_lasso", "bfs", "path_to", "scc_ids", "shortest_cycle"]
+
+
+def scc_ids(adj: Sequence[Sequence[int]]) -> list[int]:
+    """Tarjan's algorithm (iterative): a component id per node, ids in reverse topological order.
+
+    Examples
+    --------
+    >>> ids = scc_ids([[1], [0, 2], [2]])
+    >>> ids[0] == ids[1] != ids[2]
+    True
+
+    References
+    ----------
+    R. Tarjan. Depth-first search and linear graph algorithms. SIAM J. Computing 1(2), 1972.
+    """
+    n = len(adj)
+    index = [-1] * n
+    low = [0] * n
+    comp = [-1] * n
+    on_stack = [False] * n
+    stack: list[int] = []
+    counter = 0
+    n_comp = 0
+    for root in range(n):
+        if index[root] != -1:
+            continue
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
+        work: list[tuple[int, int]] = [(root, 0)]
+        while work:
+            v, k = work[-1]
+            succ = adj[v]
+            if k < len(succ):
+                work[-1] = (v, k + 1)
+                w = succ[k]
+                if index[w] == -1:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack[w] = True
+                    work.append((w, 0))
+                elif on_stack[w] and index[w] < low[v]:
+                    low[v] = index[w]
+            else:
+                work.pop()
+                if work:
+                    u = work[-1][0]
+                    if low[v] < low[u]:
+                        low[u] = low[v]
+                if low[v] == index[v]:
+                    while True:
+                        w = stack.pop()
+                        on_stack[w] = False
+                        comp[w] = n_comp
+                        if w == v:
+                            break
+                    n_comp += 1
+    return comp
+
+
+def accepting_components(
+    adj: Sequence[Sequence[int]], comp: Sequence[int], accepting: Iterable[int]
+) -> set[int]:
+    """Ids of the non-trivial components (with at least one internal edge) holding an accepting node."""
+    acc_comps = {comp[v] for v in accepting}
+    good = set()
+    for v, succ in enumerate(adj):
+        c = comp[v]
+        if c in acc_comps and c not in good:
+            for w in succ:
+                if comp[w] == c:
+                    good.add(c)
+                    break
+    return good
+
+
+def bfs(adj: Sequence[Sequence[int]], sources: Iterable[int]) -> tuple[dict[int, int], dict[int, int]]:
+    """Breadth-first distances and parents from a set of source nodes."""
+    dist: dict[int, int] = {}
+    parent: dict[int, int] = {}
+    queue: deque[int] = deque()
+    for s in sources:
+        if s not in dist:
+            dist[s] = 0
+            queue.append(s)
+    while queue:
+        v = queue.popleft()
+        d = dist[v] + 1
+        for w in adj[v]:
+            if w not in dist:
+                dist[w] = d
+                parent[w] = v
+                queue.append(w)
+    return dist, parent
+
+
+def path_to(parent: dict[int, int], v: int) -> list[int]:
+    """The BFS-tree path from a source to ``v`` (both included)."""
+    out = [v]
+    while out[-1] in parent:
+        out.append(parent[out[-1]])
+    return out[::-1]
+
+
+def shortest_cycle(adj: Sequence[Sequence[int]], v: int, comp: Sequence[int]) -> list[int] | None:
+    """Nodes ``[v, x1, ..., xk]`` of a shortest cycle ``v -> x1 -> ... -> xk -> v`` (None if none)."""
+    c = comp[v]
+    parent: dict[int, int] = {}
+    seen = {v}
+    queue = deque([v])
+    while queue:
+        x = queue.popleft()
+        for w in adj[x]:
+            if w == v:
+                path = [x]
+                while path[-1] != v:
+                    path.append(parent[path[-1]])
+                return path[::-1]
+            if w not in seen and comp[w] == c:
+                seen.add(w)
+                parent[w] = x
+                queue.append(w)
+    return None
+
+
+def best_lasso(
+    adj: Sequence[Sequence[int]],
+    sources: Sequence[int],
+    accepting: Sequence[bool],
+    *,
+    max_candidates: int = 4096,
+) -> tuple[list[int], list[int]] | None:
+    """A lasso ``(path, cycle)`` minimising ``len(path) - 1 + len(cycle)`` (ties: shorter cycle).
+
+    ``path`` runs from a source to an accepting node ``a`` lying on a cycle (``path[-1] == a``) and
+    ``cycle`` lists the cycle's nodes starting at ``a``. The minimum is exact when at most
+    ``max_candidates`` accepting nodes need a look (candidates are visited by distance, with pruning);
+    beyond that the best lasso found so far is returned. None when no accepting node lies on a cycle.
+
+    Examples
+    --------
+    >>> best_lasso([[1], [2], [1]], [0], [False, False, True])
+    ([0, 1, 2], [2, 1])
+    """
+    if not any(accepting):
+        return None
+    comp = scc_ids(adj)
+    good = accepting_components(adj, comp, [v for v, a in enumerate(accepting) if a])
+    if not good:
+        return None
+    dist, parent = bfs(adj, sources)
+    cands = sorted((d, v) for v, d in dist.items() if accepting[v] and comp[v] in good)
+    best: tuple[int, int, int, list[int]] | None = None
+    for k, (d, v) in enumerate(cands):
+        if best is not None and (d + 1 > best[0] or k >= max_candidates):
+            break
+        cyc = shortest_cycle(adj, v, comp)
+        if cyc is None:  # pragma: no cover - v is in a non-trivial SCC
+            continue
+        key = (d + len(cyc), len(cyc))
+        if best is None or key < (best[0], best[1]):
+            best = (key[0], key[1], v, cyc)
+    if best is None:  # pragma: no cover
+        return None
+    return path_to(parent, best[2]), best[3]
