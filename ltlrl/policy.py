@@ -17,7 +17,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from ltlrl._io import atomic_write_json, sha256_text
+from ltlrl._io import atomic_write_json, dumps_json, sha256_text
 from ltlrl.automata.buchi import BuchiAutomaton
 from ltlrl.errors import FormulaSyntaxError, InvalidAutomatonError, PolicyError, did_you_mean
 
@@ -516,7 +516,7 @@ def policy_from_json(obj: object, *, source: str = "policy.json") -> Policy:
 
 def _dumps(policy: Policy) -> str:
     # exactly the bytes atomic_write_json writes
-    return json.dumps(policy_to_json(policy), indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+    return dumps_json(policy_to_json(policy)) + "\n"
 
 
 def policy_sha256(policy: Policy) -> str:
