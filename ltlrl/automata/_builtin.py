@@ -1,0 +1,124 @@
+"""The built-in LTL to Büchi translator: tableau expansion, degeneralization, simulation-based reduction.
+
+See docs/translator.md for how it works, with a worked example.
+"""
+
+from __future__ import annotations
+
+from ltlrl.automata._guards import MAX_APS, merge_edges
+from ltlrl.automata._reduce import Ba, reduce_ba
+from ltlrl.automata._translate_degen import degeneralize
+from ltlrl.automata._translate_expand import Pool, build_tgba
+from ltlrl.automata._translate_wdba import minimize_wdba, try_wdba
+from ltlrl.automata.buchi import BuchiAutomaton
+from ltlrl.errors import InvalidAutomatonError
+from ltlrl.ltl.formula import Formula, Not, atoms
+
+__all__ = ["translate_builtin"]
+
+
+def _size(ba: Ba) -> tuple[int, int, int]:
+    nondet = 0
+    for out in ba.succ:
+        seen = 0
+        for m in out.values():
+            nondet |= seen & m
+            seen |= m
+    return (ba.n, int(nondet != 0), sum(len(out) for out in ba.succ))
+
+
+def _translate_ba(f: Formula, index: dict[str, int]) -> Ba:
+    """Stages 1-4: NNF, tableau TGBA, degeneralization, simulation-based reduction."""
+    pool = Pool(len(index))
+    tgba = build_tgba(pool, pool.from_formula(f, index))
+    if tgba is None:
+        return Ba(1, 0, (False,), ({},))
+    best: Ba | None = None
+    tried: list[Ba] = []
+    for reverse in (False, True):
+        degen = degeneralize(tgba, reverse=reverse, enter_top=True)
+        if degen in tried:
+            continue
+        tried.append(degen)
+        candidate = reduce_ba(degen, pool.full)
+        if best is None or _size(candidate) < _size(best):
+            best = candidate
+    assert best is not None
+    return best
+
+
+def translate_builtin(f: Formula) -> BuchiAutomaton:
+    """Translate an LTL formula into a state-based Büchi automaton accepting exactly its models.
+
+    1. The formula is put in negation normal form over hash-consed nodes (``W`` and ``M`` become ``R`` and
+       ``U``; ``->``, ``<->``, ``xor`` are expanded), with light rewriting (``F F a = F a``, absorption, ...).
+    2. A tableau expansion builds a transition-based generalized Büchi automaton whose states are sets of
+       obligations, with one acceptance set per until-formula (Couvreur 1999).
+    3. It is degeneralized per SCC into a state-based Büchi automaton (counter construction with level
+       jumping; no counter where an SCC needs none).
+    4. It is trimmed and reduced by direct simulation: equivalent states are merged and transitions to
+       "little brothers" are dropped.
+    5. If the result is nondeterministic, a minimal weak deterministic automaton is tried (subset
+       construction, checked equivalent against the automaton of ``!f``); it is kept when not larger.
+
+    Parameters
+    ----------
+    f : Formula
+        Any LTL formula (every operator of ``ltlrl.ltl.formula``).
+
+    Returns
+    -------
+    BuchiAutomaton
+        Over ``aps = sorted(atoms(f))``, named after the formula. ``false`` (or any unsatisfiable formula
+        recognized as such) gives one non-accepting state without edges.
+
+    Raises
+    ------
+    InvalidAutomatonError
+        When ``f`` has more than ``MAX_APS`` atomic propositions.
+
+    References
+    ----------
+    J.-M. Couvreur, "On-the-fly verification of linear temporal logic", FM 1999.
+    R. Gerth, D. Peled, M. Vardi, P. Wolper, "Simple on-the-fly automatic verification of linear temporal
+    logic", PSTV 1995. F. Somenzi, R. Bloem, "Efficient Büchi automata from LTL formulae", CAV 2000.
+    C. Dax, J. Eisinger, F. Klaedtke, "Mechanizing the powerset construction for restricted classes of
+    omega-automata", ATVA 2007.
+
+    Examples
+    --------
+    >>> from ltlrl.ltl.formula import Atom, Finally, Globally
+    >>> aut = translate_builtin(Globally(Finally(Atom("a"))))
+    >>> aut.n_states, sorted(aut.accepting), aut.is_deterministic()
+    (2, [0], True)
+    >>> aut.accepts([], [{"a"}, set()]), aut.accepts([{"a"}], [set()])
+    (True, False)
+    """
+    aps = tuple(sorted(atoms(f)))
+    if len(aps) > MAX_APS:
+        raise InvalidAutomatonError(
+            f"formula has {len(aps)} atomic propositions; the built-in translator supports at most {MAX_APS}"
+        )
+    index = {ap: j for j, ap in enumerate(aps)}
+    full = (1 << (1 << len(aps))) - 1
+    ba = _translate_ba(f, index)
+    if _size(ba)[1] and ba.n > 1:  # nondeterministic: try a weak deterministic automaton
+        neg = _translate_ba(Not(f), index)
+        weak = try_wdba(ba, neg, full)
+        if weak is not None:
+            weak = reduce_ba(minimize_wdba(weak, full), full)
+            if weak.n <= ba.n:
+                ba = weak
+    edges = merge_edges(aps, {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()})
+    try:
+        name = str(f)
+    except Exception:  # pragma: no cover - printer missing
+        name = ""
+    return BuchiAutomaton(
+        aps=aps,
+        n_states=ba.n,
+        initial=ba.initial,
+        accepting=frozenset(q for q in range(ba.n) if ba.acc[q]),
+        edges=edges,
+        name=name,
+    )
