@@ -13,6 +13,7 @@ __all__ = [
     "InconsistencyError",
     "InvalidAutomatonError",
     "LtlrlError",
+    "PlanTooLarge",
     "PolicyError",
     "RunDirError",
     "ScenarioError",
@@ -100,6 +101,10 @@ class HoaError(InvalidAutomatonError):
 
 class UnknownBackendError(LtlrlError, ValueError):
     """A backend name that is not one of the known backends (or ``"auto"``)."""
+
+
+class PlanTooLarge(LtlrlError, MemoryError):
+    """The planner's product would exceed its state budget (``max_product_states``)."""
 
 
 class PolicyError(LtlrlError, ValueError):

@@ -1,0 +1,138 @@
+"""``ltlrl plan SCENARIO.toml``: the exact, time-optimal plan by search of the explicit product."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+from pathlib import Path
+from typing import Any
+
+from ltlrl.errors import RunDirError
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register the ``plan`` subcommand."""
+    p = subparsers.add_parser(
+        "plan",
+        help="compute the optimal plan exactly (product of the joint model and the task automaton)",
+        description=("Build the explicit product of the whole joint gridworld with the Büchi automaton "
+                     "of the task and find a minimum-cost accepting lasso: minimise prefix + cycle (time "
+                     "steps), ties broken by the shorter cycle. Exit 0 with a plan, 1 when the task is "
+                     "infeasible, 2 on bad input."),
+    )
+    p.add_argument("scenario", metavar="SCENARIO.toml", help="the scenario file")
+    p.add_argument("--json", action="store_true",
+                   help='print {"cost": {"prefix", "cycle"}, "prefix": [STEP], "cycle": [STEP], '
+                        '"product_states", "seconds", ...}')
+    p.add_argument("--no-options", dest="use_options", action="store_false",
+                   help="write a policy over primitive actions only (the cost is the same)")
+    p.add_argument("--out", metavar="RUN_DIR",
+                   help="write a run directory (scenario.toml, policy.json, run.json) for 'ltlrl verify'")
+    p.add_argument("--force", action="store_true", help="write into a non-empty --out directory")
+    p.add_argument("--max-states", type=_positive_int, default=None, metavar="N",
+                   help="refuse products with more than N states (default: about 1.2e9, ~6 GB)")
+    p.add_argument("--backend", default="auto", choices=("auto", "builtin", "spot"),
+                   help="LTL-to-Büchi translation backend (default: auto)")
+    p.set_defaults(run=run)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _check_out(out: Path, *, force: bool) -> None:
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {out}: exists and is not a directory")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise RunDirError(f"--out {out}: the directory is not empty (pass --force to write into it)")
+
+
+def _print_human(result: Any) -> None:
+    sc = result.scenario
+    if not result.feasible:
+        print(f"{sc.name or sc.path}: infeasible: {result.reason}")
+        return
+    pre, cyc = result.cost
+    print(f"{sc.name or sc.path}: optimal plan for {sc.task!r}")
+    print(f"  cost: prefix {pre} + cycle {cyc} = {pre + cyc} steps")
+    print(f"  searched {result.product_states:,} of {result.product_size:,} product states "
+          f"({result.automaton.n_states} automaton states) in {result.seconds:.3f} s")
+    if result.slip_ignored:
+        print(f"  note: slip = {sc.slip} ignored: the plan is optimal for the nominal (slip-free) model")
+    names = ", ".join(sc.agent_names)
+    print(f"  {'t':>4}  {'q':>3}  positions ({names}) -> moves   label")
+    for part, steps in (("prefix", result.prefix_steps), ("cycle", result.cycle_steps)):
+        if not steps:
+            continue
+        print(f"  -- {part} --")
+        for st in steps:
+            pos = " ".join(f"({r},{c})" for r, c in st["positions"])
+            opts = " ".join(st["options"])
+            lab = "{" + ", ".join(st["label"]) + "}"
+            print(f"  {st['t']:>4}  {st['automaton']:>3}  {pos} -> {opts}   {lab}")
+
+
+def _write_run(out: Path, result: Any) -> None:
+    import numpy
+
+    from ltlrl import __version__
+    from ltlrl._io import atomic_write_json, atomic_write_text
+    from ltlrl.policy import write_policy
+
+    policy = result.policy()
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "scenario.toml", result.scenario.text)
+    write_policy(out / "policy.json", policy)
+    pre, cyc = result.cost
+    run_json = {
+        "source": "ltlrl plan",
+        "scenario": str(result.scenario.path) if result.scenario.path else None,
+        "scenario_sha256": result.scenario.sha256,
+        "task": result.scenario.task,
+        "cost": {"prefix": pre, "cycle": cyc},
+        "optimal_cost": {"prefix": pre, "cycle": cyc},
+        "product_states": result.product_states,
+        "product_size": result.product_size,
+        "seconds": round(result.seconds, 6),
+        "options": result.use_options,
+        "nominal_model": result.slip_ignored,
+        "versions": {"ltlrl": __version__, "python": platform.python_version(), "numpy": numpy.__version__},
+    }
+    atomic_write_json(out / "run.json", run_json)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ltlrl plan``; returns 0 (plan found), 1 (infeasible) or raises LtlrlError (bad input)."""
+    from ltlrl.envs import load_scenario
+    from ltlrl.plan import DEFAULT_MAX_PRODUCT_STATES, plan
+
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        _check_out(out, force=args.force)
+    scenario = load_scenario(args.scenario)
+    result = plan(scenario, use_options=args.use_options, backend=args.backend,
+                  max_product_states=args.max_states or DEFAULT_MAX_PRODUCT_STATES)
+    if args.json:
+        json.dump(result.to_json(), sys.stdout, indent=2, ensure_ascii=False)
+        print()
+    else:
+        _print_human(result)
+    if not result.feasible:
+        if out is not None:
+            print(f"ltlrl plan: nothing written to {out}: the task is infeasible", file=sys.stderr)
+        return 1
+    if out is not None:
+        _write_run(out, result)
+        if not args.json:
+            print(f"  wrote {out}/ (scenario.toml, policy.json, run.json); check it with: ltlrl verify {out}")
+    return 0
