@@ -77,7 +77,27 @@ def add_parser(subparsers: Any) -> None:
         metavar="N",
         help="cap on the explored induced states (default 5,000,000)",
     )
+    p.add_argument(
+        "--optimality",
+        action="store_true",
+        help="also compute the exact optimum (ltlrl plan) and report the gap: plan cost minus optimal cost",
+    )
     p.set_defaults(run=run)
+
+
+def _optimality(scenario: Any, cert: Any) -> dict[str, Any]:
+    """The optimality report: the planner's optimum and the certified plan's gap to it (in steps)."""
+    from ltlrl.plan import plan
+
+    best = plan(scenario)
+    out: dict[str, Any] = {"optimal_cost": None, "gap": None, "reason": best.reason}
+    if best.feasible:
+        opt = {"prefix": best.cost[0], "cycle": best.cost[1]}
+        out["optimal_cost"] = opt
+        if cert.certified and cert.plan_cost is not None:
+            pc = cert.plan_cost
+            out["gap"] = (pc[0] + pc[1]) - (opt["prefix"] + opt["cycle"])
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -100,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
             )
         scenario = load_scenario(args.scenario)
         policy = read_policy(args.policy)
+        scenario_path = Path(args.scenario)
         cert = verify_policy(
             scenario,
             policy,
@@ -112,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         cert = verify_run(
             args.run_dir, backend=args.backend, invariants=args.invariant, max_states=max_states
         )
+        scenario_path = Path(args.run_dir) / "scenario.toml"
 
     for target in (args.dot, args.output, args.plan_png):
         if target is not None:
@@ -137,6 +159,10 @@ def run(args: argparse.Namespace) -> int:
         title = f"{cert.verdict}: {cert.formula}"
         draw_plan(cert.induced_system.world, steps, args.plan_png, title=title)
     obj = cert.to_json()
+    report = None
+    if args.optimality:
+        report = _optimality(load_scenario(scenario_path), cert)
+        obj["optimality"] = report
     if args.certificate:
         from ltlrl._io import atomic_write_json
 
@@ -146,4 +172,14 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
     else:
         print(cert.explain())
+        if report is not None:
+            opt = report["optimal_cost"]
+            if opt is None:
+                print(f"  optimum: none ({report['reason']})")
+            else:
+                total = opt["prefix"] + opt["cycle"]
+                line = f"  optimum: prefix {opt['prefix']} + cycle {opt['cycle']} = {total} steps"
+                if report["gap"] is not None:
+                    line += f"; gap {report['gap']} step{'s' if report['gap'] != 1 else ''}"
+                print(line)
     return cert.exit_code
