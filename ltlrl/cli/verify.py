@@ -91,7 +91,7 @@ def _optimality(scenario: Any, cert: Any) -> dict[str, Any]:
 
     best = plan(scenario)
     out: dict[str, Any] = {"optimal_cost": None, "gap": None, "reason": best.reason}
-    if best.feasible:
+    if best.feasible and best.cost is not None:
         opt = {"prefix": best.cost[0], "cycle": best.cost[1]}
         out["optimal_cost"] = opt
         if cert.certified and cert.plan_cost is not None:
