@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -47,6 +47,15 @@ MAP_LEGEND: Mapping[str, str] = {
 UNREACHABLE = np.iinfo(np.int32).max
 
 
+class _Tables(NamedTuple):
+    """Tables of a :class:`GridMap` derived once (read-only arrays), see :func:`_grid_tables`."""
+
+    cells: tuple[Cell, ...]  # the non-wall cells, row-major
+    cell_at: np.ndarray  # int64 [H, W]: cell index, -1 on walls
+    move: np.ndarray  # int32 [C, 5]: next cell per (cell, action)
+    obstacle: np.ndarray  # bool [C]
+
+
 @dataclass(frozen=True)
 class GridMap:
     """An immutable rectangular grid.
@@ -75,9 +84,15 @@ class GridMap:
     region_cells: tuple[tuple[str, tuple[Cell, ...]], ...] = ()
     _regions: dict[str, frozenset[Cell]] = field(default_factory=dict, init=False, repr=False,
                                                   compare=False, hash=False)
+    # derived tables, filled lazily (everything in it is a pure function of the fields above)
+    _cache: dict[Any, Any] = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_regions", {n: frozenset(c) for n, c in self.region_cells})
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the cache is rebuilt on demand (pickled arrays would come back writable)
+        return {**self.__dict__, "_cache": {}}
 
     @classmethod
     def from_rows(cls, rows: Iterable[str], regions: Mapping[str, Iterable[Cell]] | None = None) -> GridMap:
@@ -91,6 +106,8 @@ class GridMap:
         letters: dict[str, list[Cell]] = {}
         for r, row in enumerate(rows_t):
             for c, ch in enumerate(row):
+                if ch == FREE:
+                    continue
                 if ch == WALL:
                     walls.add((r, c))
                 elif ch == OBSTACLE:
@@ -119,7 +136,7 @@ class GridMap:
 
     def in_bounds(self, cell: Cell) -> bool:
         """True when ``cell`` lies on the grid."""
-        return 0 <= cell[0] < self.height and 0 <= cell[1] < self.width
+        return 0 <= cell[0] < len(self.rows) and 0 <= cell[1] < (len(self.rows[0]) if self.rows else 0)
 
     def is_wall(self, cell: Cell) -> bool:
         """True for wall cells and cells off the grid."""
@@ -127,14 +144,85 @@ class GridMap:
 
     def free_cells(self) -> tuple[Cell, ...]:
         """All non-wall cells, row-major (the cell indexing of :class:`~ltlrl.envs.GridWorld`)."""
-        return tuple((r, c) for r in range(self.height) for c in range(self.width)
-                     if (r, c) not in self.walls)
+        return _grid_tables(self).cells
 
     def neighbour(self, cell: Cell, action: int) -> Cell:
         """The cell reached by primitive ``action`` (index into :data:`ACTIONS`); walls/borders: stay."""
         dr, dc = OFFSETS[action]
         nxt = (cell[0] + dr, cell[1] + dc)
         return cell if self.is_wall(nxt) else nxt
+
+
+def _grid_tables(grid: GridMap) -> _Tables:
+    """The cell indexing, move table and obstacle mask of ``grid``, computed once and cached on it."""
+    tables: _Tables | None = grid._cache.get("tables")
+    if tables is not None:
+        return tables
+    h, w = grid.height, grid.width
+    free = np.ones((h, w), dtype=bool)
+    obst = np.zeros((h, w), dtype=bool)
+    for mask, cells, value in ((free, grid.walls, False), (obst, grid.obstacles, True)):
+        inside = [c for c in cells if 0 <= c[0] < h and 0 <= c[1] < w]
+        if inside:
+            rr, cc = zip(*inside, strict=True)
+            mask[list(rr), list(cc)] = value
+    rows, cols = np.nonzero(free)
+    n = rows.size
+    ids = np.arange(n, dtype=np.int64)
+    padded = np.full((h + 2, w + 2), -1, dtype=np.int64)  # a ring of "walls" around the grid
+    padded[rows + 1, cols + 1] = ids
+    index = padded[1:-1, 1:-1]
+    move = np.empty((n, len(ACTIONS)), dtype=np.int32)
+    for a, (dr, dc) in enumerate(OFFSETS):
+        target = padded[rows + 1 + dr, cols + 1 + dc]
+        move[:, a] = np.where(target >= 0, target, ids)
+    obstacle = obst[rows, cols]
+    for table in (index, move, obstacle):
+        table.setflags(write=False)
+    tables = _Tables(tuple(zip(rows.tolist(), cols.tolist(), strict=True)), index, move, obstacle)
+    grid._cache["tables"] = tables
+    return tables
+
+
+def _cell_mask(grid: GridMap, cells: Iterable[Cell]) -> np.ndarray:
+    """``bool[C]``: which cell indices of ``grid`` are among ``cells`` (walls and off-grid cells ignored)."""
+    t = _grid_tables(grid)
+    h, w = t.cell_at.shape
+    inside = [c for c in cells if 0 <= c[0] < h and 0 <= c[1] < w]
+    mask = np.zeros(len(t.cells), dtype=bool)
+    if inside:
+        rr, cc = zip(*inside, strict=True)
+        ids = t.cell_at[list(rr), list(cc)]
+        mask[ids[ids >= 0]] = True
+    return mask
+
+
+def _region_mask(grid: GridMap, region: str) -> np.ndarray:
+    """Read-only ``bool[C]`` mask of a named region of ``grid`` (cached)."""
+    key = ("region", region)
+    mask: np.ndarray | None = grid._cache.get(key)
+    if mask is None:
+        mask = _cell_mask(grid, grid.regions[region])
+        mask.setflags(write=False)
+        grid._cache[key] = mask
+    return mask
+
+
+def _region_distances(grid: GridMap, region: str, *, avoid_obstacles: bool) -> np.ndarray:
+    """Read-only ``int32[C]`` distances to ``region`` (cached): through non-obstacle cells to its
+    non-obstacle cells when ``avoid_obstacles``, else through any cell (see :func:`bfs_distances`)."""
+    key = ("distances", region, avoid_obstacles)
+    dist: np.ndarray | None = grid._cache.get(key)
+    if dist is None:
+        t = _grid_tables(grid)
+        target = _region_mask(grid, region)
+        if avoid_obstacles:
+            dist = bfs_distances(t.move, target & ~t.obstacle, ~t.obstacle)
+        else:
+            dist = bfs_distances(t.move, target, np.ones(len(t.cells), dtype=bool))
+        dist.setflags(write=False)
+        grid._cache[key] = dist
+    return dist
 
 
 def bfs_distances(move: np.ndarray, sources: np.ndarray, passable: np.ndarray) -> np.ndarray:
@@ -156,36 +244,49 @@ def bfs_distances(move: np.ndarray, sources: np.ndarray, passable: np.ndarray) -
         Distance of each cell (``UNREACHABLE`` where no path exists). A non-passable, non-source cell
         gets ``1 + min`` over its passable (or source) neighbours, so a walk may *start* there.
 
+    Notes
+    -----
+    Multi-source breadth-first search backwards from the sources over integer cell indices, using the
+    reverse adjacency of ``move`` built with numpy (linear time in ``C``).
+
     Examples
     --------
     >>> move = np.array([[0, 0, 0, 1, 0], [1, 1, 0, 2, 1], [2, 2, 1, 2, 2]])  # a 1x3 corridor
     >>> bfs_distances(move, np.array([False, False, True]), np.array([True, False, True])).tolist()
     [2147483647, 1, 0]
     """
+    move = np.asarray(move)
+    sources = np.asarray(sources, dtype=bool)
+    passable = np.asarray(passable, dtype=bool)
     n = move.shape[0]
-    dist = np.full(n, UNREACHABLE, dtype=np.int64)
-    # reverse adjacency: predecessors of each cell
-    preds: list[list[int]] = [[] for _ in range(n)]
-    for c in range(n):
-        for a in range(4):
-            d = int(move[c, a])
-            if d != c:
-                preds[d].append(c)
-    queue: deque[int] = deque()
-    for src in np.flatnonzero(sources):
-        dist[src] = 0
-        queue.append(int(src))
-    while queue:
-        c = queue.popleft()
-        for p in preds[c]:
-            if dist[p] == UNREACHABLE and (passable[p] or sources[p]):
-                dist[p] = dist[c] + 1
+    nb = move[:, :4].astype(np.intp, copy=False)
+    allowed = passable | sources
+    # reverse adjacency in CSR form: the cells p that reach d in one (non-staying) move, p enterable
+    frm = np.repeat(np.arange(n, dtype=np.intp), 4)
+    to = nb.ravel()
+    keep = (to != frm) & allowed[frm]
+    frm, to = frm[keep], to[keep]
+    order = np.argsort(to, kind="stable")
+    preds: list[int] = frm[order].tolist()
+    ptr: list[int] = np.searchsorted(to[order], np.arange(n + 1)).tolist()
+    found = [-1] * n
+    queue: list[int] = np.flatnonzero(sources).tolist()
+    for c in queue:
+        found[c] = 0
+    for c in queue:  # FIFO breadth-first search over ints: the loop also visits the cells appended
+        k = found[c] + 1
+        for p in preds[ptr[c]:ptr[c + 1]]:
+            if found[p] < 0:
+                found[p] = k
                 queue.append(p)
+    dist = np.array(found, dtype=np.int64).reshape(n)
+    dist[dist < 0] = UNREACHABLE
     # walks may start on a non-passable cell and leave it in one step
-    for c in range(n):
-        if dist[c] == UNREACHABLE and not passable[c]:
-            best: int = min((int(dist[move[c, a]]) for a in range(4) if move[c, a] != c
-                        and (passable[move[c, a]] or sources[move[c, a]])), default=UNREACHABLE)
-            if best != UNREACHABLE:
-                dist[c] = best + 1
+    start = np.flatnonzero((dist == UNREACHABLE) & ~passable)
+    if start.size:
+        snb = nb[start]
+        ok = allowed[snb] & (snb != start[:, None])
+        best = np.where(ok, dist[snb], UNREACHABLE).min(axis=1)
+        fix = best != UNREACHABLE
+        dist[start[fix]] = best[fix] + 1
     return dist.astype(np.int32)

@@ -101,18 +101,20 @@ def primitive_options(n_cells: int, actions: tuple[str, ...] = ACTIONS) -> tuple
     return tuple(primitive_option(a, n_cells) for a, name in enumerate(ACTIONS) if name in actions)
 
 
-def _descend(move: np.ndarray, dist: np.ndarray, allowed: np.ndarray, c: int,
-             score: np.ndarray | None = None) -> int:
-    """The first action (ACTIONS order; highest ``score`` first if given) to a neighbour one step closer."""
-    best, best_score = STAY, None
-    for a in range(4):
-        d = int(move[c, a])
-        if d == c or not allowed[d] or dist[d] != dist[c] - 1:
-            continue
-        s = 0 if score is None else int(score[d])
-        if best_score is None or s > best_score:
-            best, best_score = a, s
-    return best
+def _descend(move: np.ndarray, dist: np.ndarray, allowed: np.ndarray, where: np.ndarray,
+             score: np.ndarray | None = None) -> np.ndarray:
+    """Per cell of ``where``: the first action (ACTIONS order; highest ``score`` first if given) to an
+    ``allowed`` neighbour one step closer (``stay`` if none, and outside ``where``), as ``int8[C]``."""
+    n = move.shape[0]
+    nb = move[:, :4].astype(np.intp, copy=False)
+    d = np.asarray(dist, dtype=np.int64)
+    closer = (nb != np.arange(n)[:, None]) & allowed[nb] & (d[nb] == d[:, None] - 1) & where[:, None]
+    if score is None:
+        best = np.argmax(closer, axis=1)
+    else:  # scores are >= 0, so -1 never wins over a real candidate; argmax takes the first maximum
+        best = np.argmax(np.where(closer, np.asarray(score, dtype=np.int64)[nb], -1), axis=1)
+    out: np.ndarray = np.where(closer.any(axis=1), best, STAY).astype(np.int8)
+    return out
 
 
 def go_to(move: np.ndarray, obstacle: np.ndarray, region: np.ndarray, *, name: str) -> Option:
@@ -133,11 +135,14 @@ def go_to(move: np.ndarray, obstacle: np.ndarray, region: np.ndarray, *, name: s
     """
     region = np.asarray(region, bool)
     obstacle = np.asarray(obstacle, bool)
-    dist = bfs_distances(move, region & ~obstacle, ~obstacle)
+    return _go_to(move, obstacle, region, bfs_distances(move, region & ~obstacle, ~obstacle), name=name)
+
+
+def _go_to(move: np.ndarray, obstacle: np.ndarray, region: np.ndarray, dist: np.ndarray, *,
+           name: str) -> Option:
+    """:func:`go_to` given its distance map ``bfs_distances(move, region & ~obstacle, ~obstacle)``."""
     reachable = dist != UNREACHABLE
-    action = np.full(move.shape[0], STAY, np.int8)
-    for c in np.flatnonzero(reachable & ~region):
-        action[c] = _descend(move, dist, ~obstacle, int(c))
+    action = _descend(move, dist, ~obstacle, reachable & ~region)
     return Option(name, "go_to", reachable & ~region, action, region | ~reachable)
 
 
@@ -169,7 +174,5 @@ def avoid_obstacle(move: np.ndarray, obstacle: np.ndarray, *, name: str = "avoid
     clear = ~obstacle & (d_obs >= 2)
     dist = bfs_distances(move, clear, ~obstacle)
     reachable = dist != UNREACHABLE
-    action = np.full(n, STAY, np.int8)
-    for c in np.flatnonzero(reachable & ~clear):
-        action[c] = _descend(move, dist, ~obstacle, int(c), score=d_obs)
+    action = _descend(move, dist, ~obstacle, reachable & ~clear, score=d_obs)
     return Option(name, "avoid_obstacle", reachable & ~clear, action, clear | ~reachable)

@@ -16,8 +16,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from ltlrl._io import sha256_text
 from ltlrl.config import LearnConfig
 from ltlrl.envs.grid import (
@@ -29,7 +27,8 @@ from ltlrl.envs.grid import (
     WALL,
     Cell,
     GridMap,
-    bfs_distances,
+    _grid_tables,
+    _region_distances,
 )
 from ltlrl.errors import ScenarioError, did_you_mean
 
@@ -393,7 +392,7 @@ def _parse_map(loc: _Locator, data: Mapping[str, Any]) -> tuple[GridMap, dict[in
             raise loc.error(f"map row {r} has an unknown character {ch!r} at column {c}; legend: {legend}",
                             loc.char_in_string(None, "map", r, c))
     grid = GridMap.from_rows(rows)
-    if not grid.free_cells():
+    if len(grid.walls) == len(rows) * width:
         raise loc.error("the map has no free cell", loc.value(None, "map"))
     return grid, digits
 
@@ -464,14 +463,9 @@ def _parse_actions(loc: _Locator, data: Mapping[str, Any]) -> tuple[str, ...]:
     return tuple(a for a in ACTIONS if a in acts)
 
 
-def _reachability(grid: GridMap, start: Cell, region: frozenset[Cell], *, avoid_obstacles: bool) -> bool:
-    cells = grid.free_cells()
-    index = {c: i for i, c in enumerate(cells)}
-    move = np.array([[index[grid.neighbour(c, a)] for a in range(len(ACTIONS))] for c in cells])
-    obstacle = np.array([c in grid.obstacles for c in cells])
-    target = np.array([c in region and not (avoid_obstacles and c in grid.obstacles) for c in cells])
-    passable = ~obstacle if avoid_obstacles else np.ones(len(cells), bool)
-    return bool(bfs_distances(move, target, passable)[index[start]] != UNREACHABLE)
+def _reachability(grid: GridMap, start: Cell, region: str, *, avoid_obstacles: bool) -> bool:
+    dist = _region_distances(grid, region, avoid_obstacles=avoid_obstacles)
+    return bool(dist[_grid_tables(grid).cell_at[start]] != UNREACHABLE)
 
 
 def _parse_agents(loc: _Locator, data: Mapping[str, Any], grid: GridMap,
@@ -538,7 +532,7 @@ def _parse_agents(loc: _Locator, data: Mapping[str, Any], grid: GridMap,
                     raise loc.error(f"agent {name!r}: option {o!r} names an unknown region {region!r}"
                                     f"{did_you_mean(region, grid.regions)}; the regions are "
                                     f"{', '.join(sorted(grid.regions)) or 'none'}", where)
-                if not _reachability(grid, start, grid.regions[region], avoid_obstacles=True):
+                if not _reachability(grid, start, region, avoid_obstacles=True):
                     raise loc.error(f"agent {name!r}: region {region!r} is unreachable from its start "
                                     f"{list(start)} without crossing obstacles", where)
                 o = f"go_to({region})"
@@ -593,7 +587,7 @@ def _parse_propositions(loc: _Locator, data: Mapping[str, Any], grid: GridMap,
                                 f"{did_you_mean(str(agent), names)}; the agents are {', '.join(names)}",
                                 loc.value("propositions", pname))
             spec_agent = next(a for a in agents if a.name == agent)
-            if not _reachability(grid, spec_agent.start, grid.regions[region], avoid_obstacles=False):
+            if not _reachability(grid, spec_agent.start, region, avoid_obstacles=False):
                 raise loc.error(f"proposition {pname!r}: agent {agent!r} can never reach region {region!r} "
                                 f"from its start {list(spec_agent.start)} (walls in the way)",
                                 loc.value("propositions", pname))

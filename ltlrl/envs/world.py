@@ -15,8 +15,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ltlrl.envs.grid import ACTIONS, Cell, GridMap
-from ltlrl.envs.options import Option, avoid_obstacle, go_to, primitive_options
+from ltlrl.envs.grid import (
+    ACTIONS,
+    UNREACHABLE,
+    Cell,
+    GridMap,
+    _grid_tables,
+    _region_distances,
+    _region_mask,
+)
+from ltlrl.envs.options import Option, _go_to, avoid_obstacle, primitive_options
 from ltlrl.errors import LtlrlError, did_you_mean
 
 if TYPE_CHECKING:
@@ -36,6 +44,32 @@ def make_rng(seed: int | np.random.Generator | None) -> np.random.Generator:
 def _ro(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
+
+
+def _shared_options(grid: GridMap, names: tuple[str, ...], actions: tuple[str, ...]) -> tuple[Option, ...]:
+    """The primitive options of ``actions`` then the named options, each built once per grid.
+
+    Options are pure functions of the grid's tables and immutable, so agents and worlds of one grid share
+    the objects.
+    """
+    cache = grid._cache
+    prim: tuple[Option, ...] | None = cache.get(("primitive options", actions))
+    tables = _grid_tables(grid)
+    if prim is None:
+        prim = cache[("primitive options", actions)] = primitive_options(len(tables.cells), actions)
+    out = list(prim)
+    for name in names:
+        opt: Option | None = cache.get(("option", name))
+        if opt is None:
+            if name == "avoid_obstacle":
+                opt = avoid_obstacle(tables.move, tables.obstacle)
+            else:
+                region = name[len("go_to("):-1]
+                opt = _go_to(tables.move, tables.obstacle, _region_mask(grid, region),
+                             _region_distances(grid, region, avoid_obstacles=True), name=name)
+            cache[("option", name)] = opt
+        out.append(opt)
+    return tuple(out)
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,13 +129,9 @@ class GridWorld:
     def from_scenario(cls, scenario: Scenario, *, use_options: bool = True) -> GridWorld:
         """Compile a :class:`~ltlrl.envs.Scenario`; ``use_options=False`` keeps only primitive options."""
         grid = scenario.grid
-        cells = grid.free_cells()
-        index = {c: i for i, c in enumerate(cells)}
+        tables = _grid_tables(grid)
+        cells, move, obstacle = tables.cells, tables.move, tables.obstacle
         n = len(cells)
-        move = np.array([[index[grid.neighbour(c, a)] for a in range(len(ACTIONS))] for c in cells],
-                        dtype=np.int32).reshape(n, len(ACTIONS))
-        obstacle = np.array([c in grid.obstacles for c in cells], dtype=bool)
-        region_mask = {r: np.array([c in cs for c in cells], dtype=bool) for r, cs in grid.regions.items()}
         aps = scenario.aps
         bit = {p: 1 << j for j, p in enumerate(aps)}
         names = scenario.agent_names
@@ -113,21 +143,12 @@ class GridWorld:
                 assert p.region is not None
                 rows = range(len(names)) if p.agent is None else [names.index(p.agent)]
                 for i in rows:
-                    cell_bits[i, region_mask[p.region]] |= bit[p.name]
-        options: list[tuple[Option, ...]] = []
-        for spec in scenario.agents:
-            opts = list(primitive_options(n, scenario.actions))
-            if use_options:
-                for name in spec.options:
-                    if name == "avoid_obstacle":
-                        opts.append(avoid_obstacle(move, obstacle))
-                    else:
-                        region = name[len("go_to("):-1]
-                        opts.append(go_to(move, obstacle, region_mask[region], name=name))
-            options.append(tuple(opts))
-        start = tuple(index[a.start] for a in scenario.agents)
+                    cell_bits[i, _region_mask(grid, p.region)] |= bit[p.name]
+        options = tuple(_shared_options(grid, spec.options if use_options else (), scenario.actions)
+                        for spec in scenario.agents)
+        start = tuple(int(tables.cell_at[a.start]) for a in scenario.agents)
         return cls(grid=grid, agent_names=names, cells=cells, start=start,
-                   move=_ro(move), obstacle=_ro(obstacle), options=tuple(options), aps=aps,
+                   move=move, obstacle=obstacle, options=options, aps=aps,
                    cell_bits=_ro(cell_bits), collision_bit=bit.get("collision", 0), slip=scenario.slip,
                    actions=scenario.actions, scenario=scenario)
 
@@ -283,9 +304,12 @@ class GridWorld:
         ``collision`` holds when two agents share a cell in ``cells`` or swap cells in this step.
         ``label(s, s)`` is the label of a state by itself (used for the initial letter).
         """
+        table: list[list[int]] | None = self._cache.get("cell_bits_rows")
+        if table is None:  # plain ints: indexing lists is several times faster than numpy scalars
+            table = self._cache["cell_bits_rows"] = self.cell_bits.tolist()
         bits = 0
         for i, c in enumerate(cells):
-            bits |= int(self.cell_bits[i, int(c)])
+            bits |= table[i][int(c)]
         n = len(cells)
         for i in range(n):
             for j in range(i + 1, n):
@@ -295,6 +319,7 @@ class GridWorld:
 
     def labels(self, prev: np.ndarray, cur: np.ndarray) -> np.ndarray:
         """Vectorized :meth:`label`: ``prev[B, n], cur[B, n] -> int64[B]``."""
+        same = prev is cur  # labels of states by themselves: a swap is then a meeting, skip that test
         prev = np.asarray(prev, dtype=np.int64)
         cur = np.asarray(cur, dtype=np.int64)
         n = self.n_agents
@@ -305,7 +330,9 @@ class GridWorld:
             hit = np.zeros(cur.shape[0], dtype=bool)
             for i in range(n):
                 for j in range(i + 1, n):
-                    hit |= (cur[:, i] == cur[:, j]) | ((cur[:, i] == prev[:, j]) & (cur[:, j] == prev[:, i]))
+                    hit |= cur[:, i] == cur[:, j]
+                    if not same:
+                        hit |= (cur[:, i] == prev[:, j]) & (cur[:, j] == prev[:, i])
             bits |= np.where(hit, self.collision_bit, 0)
         return bits
 
@@ -395,11 +422,5 @@ class GridWorld:
 
     def free_path_length(self, agent: int, region: str, *, avoid_obstacles: bool) -> int | None:
         """Shortest number of steps from ``agent``'s start to ``region`` (None if unreachable)."""
-        from ltlrl.envs.grid import UNREACHABLE, bfs_distances
-
-        cells = self.grid.regions[region]
-        target = np.array([c in cells and not (avoid_obstacles and c in self.grid.obstacles)
-                           for c in self.cells])
-        passable = ~self.obstacle if avoid_obstacles else np.ones(self.n_cells, bool)
-        d = int(bfs_distances(self.move, target, passable)[self.start[agent]])
+        d = int(_region_distances(self.grid, region, avoid_obstacles=avoid_obstacles)[self.start[agent]])
         return None if d == UNREACHABLE else d
