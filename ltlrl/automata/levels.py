@@ -10,10 +10,12 @@ path reaches it — i.e. the longest path in the DAG of strongly connected compo
 from __future__ import annotations
 
 from collections import deque
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from ltlrl.automata.buchi import BuchiAutomaton, _reach, _reverse
+
+if TYPE_CHECKING:  # networkx is imported on first use: it costs ~0.2 s at CLI start-up
+    import networkx as nx
 
 __all__ = ["accepting_sccs", "distance_to_acceptance", "live_states", "progress_levels", "sccs",
            "state_graph"]
@@ -21,6 +23,8 @@ __all__ = ["accepting_sccs", "distance_to_acceptance", "live_states", "progress_
 
 def state_graph(aut: BuchiAutomaton) -> nx.DiGraph:
     """The automaton's state graph: an edge ``p → q`` when some letter leads from ``p`` to ``q``."""
+    import networkx as nx
+
     g = nx.DiGraph()
     g.add_nodes_from(range(aut.n_states))
     g.add_edges_from((p, q) for p, ds in enumerate(aut.graph()) for q in ds)
@@ -39,6 +43,8 @@ def sccs(aut: BuchiAutomaton) -> tuple[frozenset[int], ...]:
     >>> sccs(aut)
     (frozenset({0, 1}), frozenset({2}))
     """
+    import networkx as nx
+
     g = state_graph(aut)
     comps = [frozenset(c) for c in nx.strongly_connected_components(g)]
     cond = nx.condensation(g, scc=comps)
