@@ -3,7 +3,7 @@
 The picture shows walls (dark grey), obstacle cells (red, hatched), named regions (pastel, labelled),
 and agents (numbered discs at their start cells). :func:`draw_plan` adds each agent's path as arrows
 coloured by the kind of option that made the step (primitive blue, ``go_to`` green, ``avoid_obstacle``
-orange, as in the figures of the LCgMQL paper).
+yellow, as in the figures of the LCgMQL paper).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ PICTURE_FORMATS = ("png", "svg", "pdf")
 KIND_COLOURS: Mapping[str, str] = {
     "primitive": "#1f77b4",
     "go_to": "#2ca02c",
-    "avoid_obstacle": "#ff7f0e",
+    "avoid_obstacle": "#e6c200",  # yellow, as in the paper's figures
     "unknown": "#7f7f7f",
 }
 
