@@ -26,8 +26,10 @@ class LearnConfig:
     gamma : float
         Discount factor per time step, in (0, 1). An option lasting ``k`` steps is discounted by
         ``gamma**k`` (SMDP). The paper used 0.9.
-    alpha : float
-        Learning rate of the Q updates, in (0, 1].
+    alpha : float or None
+        Learning rate of the Q updates, in (0, 1]. None (the default) picks 1.0 in deterministic scenarios
+        (``slip = 0``: each replayed update then sets Q to its target, the fastest correct choice) and 0.5
+        with slip (averaging over outcomes).
     epsilon : float
         Exploration rate of the epsilon-greedy choice at the start of learning.
     epsilon_min : float
@@ -60,12 +62,35 @@ class LearnConfig:
         the episode then ends.
     step_cost : float
         Reward added per time step (negative: a cost), so shorter plans are preferred.
+    move_cost : float
+        Reward added per agent that changes cell in a step (negative: a small cost of motion). Once a
+        reach-avoid task is satisfied every joint option is worth the same; this tie-breaker makes the
+        agents settle (a one-step cycle) instead of wandering, which is what the plan cost
+        (prefix + cycle) rewards. Keep it well below ``step_cost`` in size so waiting is never preferred
+        to progress.
     use_options : bool
         Offer the scenario's options besides the primitive actions (``--no-options`` turns off).
+    intra_option : bool
+        Intra-option learning (Sutton, Precup & Singh 1999): besides the executed joint option, store
+        each step for every other joint option whose options (initiable there) would have taken the same
+        primitive actions, so option values are learned from primitive experience and vice versa.
+    update_every : int
+        Replay every ``update_every`` environment steps, with a batch of ``update_every * batch_size``
+        transitions: the same number of replayed updates as the paper's "K per step", in fewer, larger
+        vectorized calls (1 = the paper's schedule exactly).
+    q_init : float
+        Initial value of every Q entry (0 with a negative ``step_cost`` is mildly optimistic: untried
+        joint options look better than tried ones that cost steps, which drives exploration).
+    check_max_states : int
+        The cheap check gives up (the plan is not certified) when the greedy policy reaches more system
+        states than this (it only matters with ``slip > 0`` or very long lassos).
+    optimal_budget : int
+        ``ltlrl learn`` records the exact planner's optimal plan cost in ``run.json`` when the explicit
+        product has at most this many states (0 turns it off).
     """
 
     gamma: float = 0.95
-    alpha: float = 0.5
+    alpha: float | None = None
     epsilon: float = 0.3
     epsilon_min: float = 0.05
     epsilon_decay_steps: int = 20_000
@@ -74,14 +99,20 @@ class LearnConfig:
     episode_length: int = 200
     max_steps: int = 200_000
     fixed_steps: int | None = None
-    check_every: int = 500
-    stable_checks: int = 2
+    check_every: int = 200
+    stable_checks: int = 10
     shaping: str = "potential"
     shaping_scale: float = 1.0
     accept_reward: float = 1.0
     dead_penalty: float = -1.0
     step_cost: float = -0.01
+    move_cost: float = -0.001
     use_options: bool = True
+    intra_option: bool = False
+    update_every: int = 1
+    q_init: float = 0.0
+    check_max_states: int = 200_000
+    optimal_budget: int = 2_000_000
 
     def __post_init__(self) -> None:
         problems = self.problems()
@@ -91,21 +122,30 @@ class LearnConfig:
     def problems(self) -> list[str]:
         """Return a list of human-readable range problems (empty when the config is valid)."""
         out: list[str] = []
+        for name, types in self.field_types().items():
+            v = getattr(self, name)
+            if not isinstance(v, types) or (isinstance(v, bool) and bool not in types):
+                expected = " or ".join("None" if t is type(None) else t.__name__ for t in types)
+                out.append(f"{name} must be {expected}, got {v!r}")
+        if out:
+            return out
         if not 0.0 < self.gamma < 1.0:
             out.append(f"gamma must be in (0, 1), got {self.gamma}")
-        if not 0.0 < self.alpha <= 1.0:
+        if self.alpha is not None and not 0.0 < self.alpha <= 1.0:
             out.append(f"alpha must be in (0, 1], got {self.alpha}")
         for name in ("epsilon", "epsilon_min"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 out.append(f"{name} must be in [0, 1], got {v}")
         for name in ("replay_size", "batch_size", "episode_length", "max_steps", "check_every",
-                     "stable_checks", "epsilon_decay_steps"):
+                     "stable_checks", "epsilon_decay_steps", "update_every", "check_max_states"):
             v = getattr(self, name)
             if v < 1:
                 out.append(f"{name} must be a positive integer, got {v}")
         if self.fixed_steps is not None and self.fixed_steps < 1:
             out.append(f"fixed_steps must be a positive integer, got {self.fixed_steps}")
+        if self.optimal_budget < 0:
+            out.append(f"optimal_budget must be a non-negative integer, got {self.optimal_budget}")
         if self.shaping not in SHAPINGS:
             out.append(f"shaping must be one of {', '.join(SHAPINGS)}, got {self.shaping!r}")
         return out
@@ -122,6 +162,8 @@ class LearnConfig:
                 out[f.name] = (int, type(None))
             elif t.startswith("int"):
                 out[f.name] = (int,)
+            elif t.startswith("float | None"):
+                out[f.name] = (float, int, type(None))
             elif t.startswith("float"):
                 out[f.name] = (float, int)
             else:

@@ -1,0 +1,160 @@
+"""``ltlrl learn SCENARIO.toml --out RUN_DIR``: learn a plan with LCgMQL and write a run directory."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+from ltlrl.config import SHAPINGS
+
+__all__ = ["ProgressBar", "add_parser", "run"]
+
+EXIT_INTERRUPTED = 130
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text.replace("_", ""))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}")
+    return value
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register the ``learn`` subcommand."""
+    p = subparsers.add_parser(
+        "learn",
+        help="learn a plan for the scenario's LTL task (LCgMQL) and write a run directory",
+        description=("Q-learning over the product of the joint gridworld and the task's Büchi automaton, "
+                     "with joint options, replay and automaton-progress shaping. Stops when the greedy plan "
+                     "passes the learner's cheap check and stays unchanged, or when the budget runs out. "
+                     "Writes RUN_DIR/{scenario.toml, policy.json, run.json, curve.png, plan.png}. Exit 0 "
+                     "with a checked plan, 1 when the budget ran out without one, 2 on bad input, 130 when "
+                     "interrupted (the current policy is still saved). Next: 'ltlrl verify RUN_DIR'."),
+    )
+    p.add_argument("scenario", metavar="SCENARIO.toml", help="the scenario file")
+    p.add_argument("--out", required=True, metavar="RUN_DIR", help="the run directory to create")
+    p.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed (default: 0)")
+    p.add_argument("--steps", type=_positive_int, default=None, metavar="N",
+                   help="run exactly N environment steps (the paper's fixed protocol; no early stop)")
+    p.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
+                   help="budget of environment steps when stopping early (default: the scenario's "
+                        "[learning] max_steps)")
+    p.add_argument("--shaping", choices=SHAPINGS, default=None,
+                   help="reward shaping (default: the scenario's, else potential)")
+    p.add_argument("--no-options", dest="use_options", action="store_false", default=None,
+                   help="primitive actions only")
+    p.add_argument("--force", action="store_true", help="replace a non-empty RUN_DIR")
+    p.add_argument("--no-plots", dest="plots", action="store_false",
+                   help="skip curve.png and plan.png (faster; the run dir is complete without them)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    p.set_defaults(run=run)
+
+
+class ProgressBar:
+    """A one-line progress bar on a terminal stream (``\\r`` updates), fed by ``learn``'s callback."""
+
+    def __init__(self, stream: TextIO, *, width: int = 24) -> None:
+        self.stream = stream
+        self.width = width
+        self.shown = False
+
+    def __call__(self, p: Any) -> None:
+        frac = min(1.0, p.step / p.budget) if p.budget else 0.0
+        fill = round(frac * self.width)
+        rate = p.step / p.elapsed if p.elapsed > 0 else 0.0
+        eta = (p.budget - p.step) / rate if rate > 0 else 0.0
+        mark = "  plan ok" if p.certified else ""
+        line = (f"\r[{'#' * fill}{'.' * (self.width - fill)}] {p.step:,}/{p.budget:,} steps "
+                f"{rate:,.0f}/s  ep {p.episodes:,}  progress {p.best_level}/{p.max_level}  "
+                f"ETA {eta:,.0f}s{mark}  ")
+        self.stream.write(line)
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        """End the line."""
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = False
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ltlrl learn``."""
+    from ltlrl.envs import load_scenario
+    from ltlrl.errors import LtlrlError
+    from ltlrl.learning import learn, write_run
+    from ltlrl.learning.run import check_run_dir
+
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out)
+    check_run_dir(out, force=args.force)
+    changes: dict[str, Any] = {}
+    if args.steps is not None:
+        changes["fixed_steps"] = args.steps
+    if args.max_steps is not None:
+        changes["max_steps"] = args.max_steps
+    if args.shaping is not None:
+        changes["shaping"] = args.shaping
+    if args.use_options is not None:
+        changes["use_options"] = args.use_options
+    try:
+        config = scenario.learning.replace(**changes)
+    except ValueError as exc:
+        raise LtlrlError(f"invalid learning settings: {exc}") from None
+    bar = ProgressBar(sys.stderr) if (not args.quiet and sys.stderr.isatty()) else None
+    t0 = time.perf_counter()
+    try:
+        result = learn(scenario, config=config, seed=args.seed, callback=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    run_dir = write_run(out, scenario, result, force=args.force, plots=args.plots)
+    if not args.quiet:
+        _summary(scenario, result, run_dir, time.perf_counter() - t0)
+    if result.interrupted:
+        return EXIT_INTERRUPTED
+    return 0 if result.certified else 1
+
+
+def _summary(scenario: Any, result: Any, run_dir: Path, seconds: float) -> None:
+    import json
+
+    st = result.stats
+    status = ("interrupted" if result.interrupted else
+              "plan passes the learner's check" if result.certified else "no checked plan within the budget")
+    print(f"{scenario.name}: {status}")
+    print(f"  {st.env_steps:,} env steps, {st.updates:,} replayed updates, {st.episodes:,} episodes, "
+          f"{st.wall_seconds:.2f} s ({st.steps_per_second:,.0f} steps/s)")
+    if result.first_certified_step is not None:
+        print(f"  first checked plan after {result.first_certified_step:,} steps")
+    if result.plan_cost is not None:
+        pre, cyc = result.plan_cost
+        print(f"  plan cost: prefix {pre} + cycle {cyc} = {pre + cyc} steps")
+    try:
+        opt = json.loads((run_dir / "run.json").read_text())["optimal_cost"]
+    except (OSError, ValueError, KeyError):
+        opt = None
+    if opt is not None:
+        print(f"  optimal cost (exact planner): prefix {opt['prefix']} + cycle {opt['cycle']} = "
+              f"{opt['prefix'] + opt['cycle']} steps")
+    if not result.certified and result.reason:
+        print(f"  check: {result.reason}")
+    print(f"  run directory: {run_dir}")
+    print(f"  next: ltlrl verify {run_dir}")
