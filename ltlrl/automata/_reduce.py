@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from ltlrl._graphs import scc_ids
+
 __all__ = ["Ba", "letter_classes", "reduce_ba", "sccs", "trim"]
 
 
@@ -20,48 +22,8 @@ class Ba:
 
 def sccs(n: int, adj: Sequence[Sequence[int]]) -> list[int]:
     """Strongly connected component id of every state (Tarjan, iterative)."""
-    index = [-1] * n
-    low = [0] * n
-    on_stack = [False] * n
-    comp = [-1] * n
-    stack: list[int] = []
-    counter = 0
-    n_comp = 0
-    for root in range(n):
-        if index[root] != -1:
-            continue
-        work: list[tuple[int, int]] = [(root, 0)]
-        index[root] = low[root] = counter
-        counter += 1
-        stack.append(root)
-        on_stack[root] = True
-        while work:
-            v, i = work[-1]
-            if i < len(adj[v]):
-                work[-1] = (v, i + 1)
-                w = adj[v][i]
-                if index[w] == -1:
-                    index[w] = low[w] = counter
-                    counter += 1
-                    stack.append(w)
-                    on_stack[w] = True
-                    work.append((w, 0))
-                elif on_stack[w]:
-                    low[v] = min(low[v], index[w])
-            else:
-                work.pop()
-                if work:
-                    u = work[-1][0]
-                    low[u] = min(low[u], low[v])
-                if low[v] == index[v]:
-                    while True:
-                        w = stack.pop()
-                        on_stack[w] = False
-                        comp[w] = n_comp
-                        if w == v:
-                            break
-                    n_comp += 1
-    return comp
+    assert len(adj) == n
+    return scc_ids(adj)
 
 
 def _renumber(ba: Ba, keep: Sequence[int]) -> Ba:

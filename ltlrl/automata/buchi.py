@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ltlrl._graphs import scc_ids as _scc_ids
 from ltlrl.automata._guards import MAX_APS, guard_mask
 from ltlrl.errors import InvalidAutomatonError
 from ltlrl.ltl.formula import Formula
@@ -546,55 +547,6 @@ def _reverse(graph: Sequence[Sequence[int]]) -> list[list[int]]:
         for d in ds:
             rev[d].append(q)
     return rev
-
-
-def _scc_ids(graph: Sequence[Sequence[int]]) -> list[int]:
-    """Tarjan's algorithm (iterative): component id per node; ids are in reverse topological order."""
-    n = len(graph)
-    index = [-1] * n
-    low = [0] * n
-    comp = [-1] * n
-    on_stack = [False] * n
-    stack: list[int] = []
-    counter = 0
-    n_comp = 0
-    for root in range(n):
-        if index[root] != -1:
-            continue
-        work: list[tuple[int, int]] = [(root, 0)]
-        index[root] = low[root] = counter
-        counter += 1
-        stack.append(root)
-        on_stack[root] = True
-        while work:
-            v, k = work[-1]
-            succ = graph[v]
-            if k < len(succ):
-                work[-1] = (v, k + 1)
-                w = succ[k]
-                if index[w] == -1:
-                    index[w] = low[w] = counter
-                    counter += 1
-                    stack.append(w)
-                    on_stack[w] = True
-                    work.append((w, 0))
-                elif on_stack[w] and index[w] < low[v]:
-                    low[v] = index[w]
-            else:
-                work.pop()
-                if work:
-                    u = work[-1][0]
-                    if low[v] < low[u]:
-                        low[u] = low[v]
-                if low[v] == index[v]:
-                    while True:
-                        w = stack.pop()
-                        on_stack[w] = False
-                        comp[w] = n_comp
-                        if w == v:
-                            break
-                    n_comp += 1
-    return comp
 
 
 def _nontrivial(graph: Sequence[Sequence[int]], comp: Sequence[int]) -> set[int]:

@@ -5,67 +5,9 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterable, Sequence
 
+from ltlrl._graphs import scc_ids
+
 __all__ = ["accepting_components", "best_lasso", "bfs", "path_to", "scc_ids", "shortest_cycle"]
-
-
-def scc_ids(adj: Sequence[Sequence[int]]) -> list[int]:
-    """Tarjan's algorithm (iterative): a component id per node, ids in reverse topological order.
-
-    Examples
-    --------
-    >>> ids = scc_ids([[1], [0, 2], [2]])
-    >>> ids[0] == ids[1] != ids[2]
-    True
-
-    References
-    ----------
-    R. Tarjan. Depth-first search and linear graph algorithms. SIAM J. Computing 1(2), 1972.
-    """
-    n = len(adj)
-    index = [-1] * n
-    low = [0] * n
-    comp = [-1] * n
-    on_stack = [False] * n
-    stack: list[int] = []
-    counter = 0
-    n_comp = 0
-    for root in range(n):
-        if index[root] != -1:
-            continue
-        index[root] = low[root] = counter
-        counter += 1
-        stack.append(root)
-        on_stack[root] = True
-        work: list[tuple[int, int]] = [(root, 0)]
-        while work:
-            v, k = work[-1]
-            succ = adj[v]
-            if k < len(succ):
-                work[-1] = (v, k + 1)
-                w = succ[k]
-                if index[w] == -1:
-                    index[w] = low[w] = counter
-                    counter += 1
-                    stack.append(w)
-                    on_stack[w] = True
-                    work.append((w, 0))
-                elif on_stack[w] and index[w] < low[v]:
-                    low[v] = index[w]
-            else:
-                work.pop()
-                if work:
-                    u = work[-1][0]
-                    if low[v] < low[u]:
-                        low[u] = low[v]
-                if low[v] == index[v]:
-                    while True:
-                        w = stack.pop()
-                        on_stack[w] = False
-                        comp[w] = n_comp
-                        if w == v:
-                            break
-                    n_comp += 1
-    return comp
 
 
 def accepting_components(
