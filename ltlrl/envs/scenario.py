@@ -145,6 +145,11 @@ class Scenario:
 
 # --------------------------------------------------------------------------------------------- locations
 
+    def _repr_svg_(self) -> str | None:
+        """SVG for Jupyter; None (IPython then shows the text) when matplotlib or dot is missing."""
+        from ltlrl.render.notebook import svg_of
+
+        return svg_of(self)
 
 class _Locator:
     """Finds the line/column of keys and values in TOML text, to point errors at the source."""

@@ -424,3 +424,9 @@ class GridWorld:
         """Shortest number of steps from ``agent``'s start to ``region`` (None if unreachable)."""
         d = int(_region_distances(self.grid, region, avoid_obstacles=avoid_obstacles)[self.start[agent]])
         return None if d == UNREACHABLE else d
+
+    def _repr_svg_(self) -> str | None:
+        """SVG for Jupyter; None (IPython then shows the text) when matplotlib or dot is missing."""
+        from ltlrl.render.notebook import svg_of
+
+        return svg_of(self)

@@ -113,6 +113,11 @@ class PlanResult:
             raise LtlrlError(f"no policy: the task is infeasible ({self.reason})")
         return _make_policy(self)
 
+    def _repr_svg_(self) -> str | None:
+        """SVG for Jupyter; None (IPython then shows the text) when matplotlib or dot is missing."""
+        from ltlrl.render.notebook import svg_of
+
+        return svg_of(self)
 
 def _step_dicts(model: ProductModel, states: Sequence[int], running: Sequence[tuple[str, ...]]
                 ) -> list[dict[str, Any]]:

@@ -5,5 +5,6 @@ Grid pictures (scenarios, plans) and learning curves use matplotlib, imported la
 
 from ltlrl.render.graphviz import dot_available, render_dot
 from ltlrl.render.grid import draw_plan, draw_scenario, to_ascii
+from ltlrl.render.notebook import svg_of
 
-__all__ = ["dot_available", "draw_plan", "draw_scenario", "render_dot", "to_ascii"]
+__all__ = ["dot_available", "draw_plan", "draw_scenario", "render_dot", "svg_of", "to_ascii"]

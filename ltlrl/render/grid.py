@@ -209,7 +209,7 @@ def _save(fig: Figure, path: str | os.PathLike[str]) -> Path:
     if fmt in ("svg", "pdf"):
         metadata["Date"] = None
     with mpl.rc_context({"svg.hashsalt": "ltlrl", "svg.fonttype": "path"}):
-        fig.savefig(buf, format=fmt, metadata=metadata)
+        fig.savefig(buf, format=fmt, metadata=metadata, bbox_inches="tight")
     atomic_write_bytes(p, buf.getvalue())
     return p
 

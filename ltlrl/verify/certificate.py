@@ -246,6 +246,11 @@ class Certificate:
 # ---------------------------------------------------------------------------------------------------------
 # prose
 
+    def _repr_svg_(self) -> str | None:
+        """SVG for Jupyter; None (IPython then shows the text) when matplotlib or dot is missing."""
+        from ltlrl.render.notebook import svg_of
+
+        return svg_of(self)
 
 def _plural(n: int, word: str) -> str:
     return f"{n} {word}{'' if n == 1 else 's'}"

@@ -1,0 +1,267 @@
+"""Regenerate every picture of docs/tutorial.md: python3 docs/make_tutorial_pictures.py [--out DIR].
+
+Automata and products are drawn with Graphviz (``ltlrl.render.render_dot``, SVG by default; ``--format
+png`` to look at them in an image viewer), grids, plans and learning curves with matplotlib
+(``ltlrl.render.grid``, ``ltlrl.render.curve``, PNG). Every picture the tutorial shows is written here and
+nowhere else; ``tests/docs/test_docs_pictures.py`` runs this script into a temporary folder and checks
+that it produces exactly the pictures the tutorial links. Learning uses a fixed seed, so the output is
+reproducible on one machine (Graphviz and matplotlib versions may move things by a pixel).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from ltlrl.automata import BuchiAutomaton, progress_levels, translate
+from ltlrl.envs import GridWorld, load_scenario
+from ltlrl.learning import learn
+from ltlrl.ltl import TRUE, Formula
+from ltlrl.plan import plan
+from ltlrl.render.curve import draw_curve
+from ltlrl.render.graphviz import render_dot
+from ltlrl.render.grid import plan_figure, scenario_figure
+from ltlrl.render.notebook import compact_nodes, wrap_rows
+from ltlrl.verify import Certificate, certificate_to_dot, verify_policy, verify_run
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_OUT = ROOT / "docs" / "img" / "tutorial"
+
+#: Graph pictures are cut to this many states (the automaton drawer's own limit is 50 too).
+MAX_DRAWN = 50
+
+#: Section 1: the four formulas whose automata the tutorial shows (file stem, formula).
+FORMULAS = (
+    ("ltl_F_a", "F a"),
+    ("ltl_GF_a", "G F a"),
+    ("ltl_a_U_b", "a U b"),
+    ("ltl_reach_avoid", "F a & F b & G !c"),
+)
+
+#: The lasso word of section 1: prefix and cycle letters.
+LASSO_PREFIX: tuple[frozenset[str], ...] = (frozenset({"a"}), frozenset())
+LASSO_CYCLE: tuple[frozenset[str], ...] = (frozenset({"b"}), frozenset())
+
+#: The scenario used from section 4 on, and the learner's seed.
+SCENARIO = "examples/reach_avoid_5x5.toml"
+SEED = 0
+
+
+def _letter(letter: frozenset[str]) -> str:
+    return "{" + ", ".join(sorted(letter)) + "}" if letter else "∅"
+
+
+def lasso_dot(prefix: Sequence[frozenset[str]], cycle: Sequence[frozenset[str]]) -> str:
+    """DOT of a lasso word: one box per position, the last one looping back to the cycle's start."""
+    letters = [*prefix, *cycle]
+    lines = ["digraph lasso {", "  rankdir=LR", '  node [shape=box, style=rounded, fontname="Lato"]',
+             '  edge [fontname="Lato", fontsize=10]',
+             '  label="the lasso word u·v^ω with u = ' + " ".join(_letter(x) for x in prefix)
+             + ", v = " + " ".join(_letter(x) for x in cycle) + '"', "  labelloc=t"]
+    for i, x in enumerate(letters):
+        part = "prefix" if i < len(prefix) else "cycle"
+        fill = "#eeeeee" if part == "prefix" else "#d9f2d9"
+        lines.append(f'  p{i} [label="position {i}\\n{_letter(x)}", style="rounded,filled", '
+                     f'fillcolor="{fill}"]')
+    for i in range(len(letters) - 1):
+        lines.append(f"  p{i} -> p{i + 1}")
+    last, back = len(letters) - 1, len(prefix)
+    lines.append(f'  p{last} -> p{back} [label="loop back", constraint=false, color="#2ca02c", '
+                 f'fontcolor="#2ca02c"]')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def tgba_gfa_dot() -> str:
+    """The tableau's generalized automaton for ``G F a`` (section 2): one state, acceptance on an edge.
+
+    Drawn by hand (the translator keeps this stage internal); the test checks the final automaton that
+    the tutorial derives from it against ``translate("G F a")``.
+    """
+    return "\n".join([
+        "digraph tgba {",
+        "  rankdir=LR",
+        '  node [shape=circle, fontname="Lato"]',
+        '  edge [fontname="Lato"]',
+        '  label="tableau TGBA of G F a: acceptance on edges (●)"',
+        "  labelloc=t",
+        '  I [label="", style=invis, width=0]',
+        "  I -> S0",
+        '  S0 [label="S0\\n{G F a}"]',
+        '  S0:n -> S0:n [label="a   ● (fulfils F a)", color="#2ca02c", fontcolor="#2ca02c"]',
+        '  S0:s -> S0:s [label="!a   (postpones F a)"]',
+        "}",
+    ]) + "\n"
+
+
+def save_png(fig: Any, path: Path) -> Path:
+    """Save a matplotlib figure as PNG with the legend inside the picture (``bbox_inches="tight"``)."""
+    fig.savefig(path, format="png", metadata={"Software": None}, bbox_inches="tight", dpi=130)
+    return path
+
+
+def draw_plan(world: Any, steps: Sequence[Mapping[str, Any]], path: Path, *, title: str) -> Path:
+    """``ltlrl.render.grid.plan_figure`` saved with :func:`save_png`."""
+    return save_png(plan_figure(world, steps, title=title), path)
+
+
+def draw_scenario(scenario: Any, path: Path) -> Path:
+    """``ltlrl.render.grid.scenario_figure`` saved with :func:`save_png`."""
+    return save_png(scenario_figure(scenario), path)
+
+
+def first_reach_example() -> BuchiAutomaton:
+    """The automaton of section 3: edges 0 → 1, 0 → 2, 2 → 3, 3 → 1; 1 accepting with a self-loop."""
+    edges: tuple[tuple[int, Formula, int], ...] = ((0, TRUE, 1), (0, TRUE, 2), (2, TRUE, 3), (3, TRUE, 1),
+                                                   (1, TRUE, 1))
+    return BuchiAutomaton((), 4, 0, frozenset({1}), edges, name="first-reach example")
+
+
+def first_reach_levels(aut: BuchiAutomaton) -> dict[int, int | None]:
+    """Levels as the paper's Algorithm 2 assigns them: the BFS depth at which a state is first reached."""
+    depth = {aut.initial: 0}
+    frontier = [aut.initial]
+    while frontier:
+        nxt = []
+        for q in frontier:
+            for src, _g, dst in aut.edges:
+                if src == q and dst not in depth:
+                    depth[dst] = depth[q] + 1
+                    nxt.append(dst)
+        frontier = nxt
+    return {q: depth.get(q) for q in range(aut.n_states)}
+
+
+def lasso_steps(cert: Certificate) -> list[dict[str, Any]]:
+    """The witness (or counterexample) of ``cert`` as STEP dicts, the loop closed for the picture."""
+    lasso = cert.witness if cert.certified or cert.counterexample is None else cert.counterexample
+    if lasso is None:
+        return []
+    steps = [s.to_json() for s in lasso.steps]
+    if lasso.cycle:
+        steps.append(lasso.cycle[0].to_json())
+    return steps
+
+
+class _Writer:
+    """Collects the written paths; graph pictures in ``fmt`` (svg or png)."""
+
+    def __init__(self, out: Path, fmt: str) -> None:
+        self.out = out
+        self.fmt = fmt
+        self.written: list[Path] = []
+        out.mkdir(parents=True, exist_ok=True)
+
+    def dot(self, stem: str, text: str) -> None:
+        self.written.append(render_dot(text, self.out / f"{stem}.{self.fmt}"))
+
+    def png(self, stem: str, draw: Callable[[Path], Path]) -> None:
+        self.written.append(draw(self.out / f"{stem}.png"))
+
+
+def section_ltl(w: _Writer) -> None:
+    """Section 1: the lasso word, and the automata of four formulas."""
+    w.dot("ltl_lasso_word", lasso_dot(LASSO_PREFIX, LASSO_CYCLE))
+    for stem, formula in FORMULAS:
+        w.dot(stem, translate(formula, backend="builtin").to_dot(title=formula))
+
+
+def section_translator(w: _Writer) -> None:
+    """Section 2: the worked example G F a, before and after degeneralization."""
+    w.dot("translator_tgba_GF_a", tgba_gfa_dot())
+    aut = translate("G F a", backend="builtin")
+    w.dot("translator_ba_GF_a", aut.to_dot(title="G F a after degeneralization: state 0 = (S0, 1), "
+                                                 "state 1 = (S0, 0)"))
+
+
+def section_levels(w: _Writer) -> None:
+    """Section 3: SCCs and levels of a task automaton; first reach versus longest path."""
+    formula = "F a & F b & G !c"
+    aut = translate(formula, backend="builtin")
+    w.dot("levels_reach_avoid", aut.to_dot(title=f"{formula}: SCCs and progress levels",
+                                           levels=progress_levels(aut)))
+    ex = first_reach_example()
+    w.dot("levels_first_reach", ex.to_dot(title="first reach (the paper's Algorithm 2): the edge 3 → 1 "
+                                                "goes down, from L=2 to L=1",
+                                          levels=first_reach_levels(ex), highlight_edges=[(3, 1)]))
+    w.dot("levels_longest_path", ex.to_dot(title="longest path (ltlrl): levels never decrease",
+                                           levels=progress_levels(ex)))
+
+
+def section_grid(w: _Writer) -> None:
+    """Section 4: the scenario, and the verifier's counterexample for "both robots run go_to"."""
+    sc = load_scenario(ROOT / SCENARIO)
+    w.png("grid_reach_avoid_5x5", lambda p: draw_scenario(sc, p))
+    naive = verify_run(ROOT / "verify" / "cases" / "reach_avoid_5x5_naive_options", backend="builtin")
+    assert naive.counterexample is not None
+    title = f"both run go_to: collision at t={naive.counterexample.at}"
+    world = naive.induced_system.world
+    w.png("grid_go_to_5x5", lambda p: draw_plan(world, lasso_steps(naive), p, title=title))
+
+
+def section_learning_and_after(w: _Writer) -> None:
+    """Sections 5 to 7: learn, verify (certified and violated), plan exactly."""
+    sc = load_scenario(ROOT / SCENARIO)
+    res = learn(sc, seed=SEED)
+    world = GridWorld.from_scenario(sc, use_options=res.config.use_options)
+    w.png("learn_curve", lambda p: draw_curve(res.curve, p, title=f"{sc.name}: learning curve (seed {SEED})",
+                                              certified_at=res.first_certified_step))
+    steps = list(res.plan_steps)
+    if res.plan_loop_start is not None:
+        steps.append(dict(steps[res.plan_loop_start], t=len(steps)))
+    cost = res.plan_cost
+    title = f"{sc.name}: learned plan" + (f" (prefix {cost[0]}, cycle {cost[1]})" if cost else "")
+    w.png("learn_plan", lambda p: draw_plan(world, steps, p, title=title))
+
+    cert = verify_policy(sc, res.policy, backend="builtin")
+    w.dot("verify_product_5x5", wrap_rows(compact_nodes(certificate_to_dot(cert, max_nodes=MAX_DRAWN))))
+    ok = verify_run(ROOT / "verify" / "cases" / "tiny_ok", backend="builtin")
+    w.dot("verify_product_tiny_ok", compact_nodes(certificate_to_dot(ok, max_nodes=MAX_DRAWN)))
+    loops = verify_run(ROOT / "verify" / "cases" / "tiny_loops_before_goal", backend="builtin")
+    w.dot("verify_counterexample_loop", compact_nodes(certificate_to_dot(loops, max_nodes=MAX_DRAWN)))
+    bad = verify_run(ROOT / "verify" / "cases" / "tiny_enters_obstacle", backend="builtin")
+    bad_world = bad.induced_system.world
+    w.png("verify_counterexample_obstacle",
+          lambda p: draw_plan(bad_world, lasso_steps(bad), p, title="violated: the run enters the obstacle"))
+
+    opt = plan(sc, backend="builtin")
+    opt_steps = [*opt.prefix_steps, *opt.cycle_steps]
+    if opt.cycle_steps:
+        opt_steps.append(dict(opt.cycle_steps[0], t=len(opt_steps)))
+    assert opt.cost is not None
+    w.png("plan_optimal_5x5", lambda p: draw_plan(GridWorld.from_scenario(sc), opt_steps, p,
+                                                 title=f"{sc.name}: optimal plan (prefix {opt.cost[0]}, "  # type: ignore[index]
+                                                       f"cycle {opt.cost[1]})"))  # type: ignore[index]
+
+
+SECTIONS: Mapping[str, Callable[[_Writer], None]] = {
+    "ltl": section_ltl,
+    "translator": section_translator,
+    "levels": section_levels,
+    "grid": section_grid,
+    "learning": section_learning_and_after,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (default: %(default)s)")
+    parser.add_argument("--format", choices=("svg", "png"), default="svg",
+                        help="format of the Graphviz pictures (default: svg)")
+    parser.add_argument("--only", choices=sorted(SECTIONS), action="append",
+                        help="only these sections (repeatable; default: all)")
+    args = parser.parse_args(argv)
+    w = _Writer(args.out, args.format)
+    for name in args.only or list(SECTIONS):
+        SECTIONS[name](w)
+    for p in w.written:
+        print(f"wrote {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
