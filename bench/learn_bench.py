@@ -16,6 +16,7 @@ import platform
 import statistics
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -29,9 +30,16 @@ from ltlrl.learning.run import optimal_cost_within  # noqa: E402
 
 EXAMPLES = ROOT / "examples"
 GRIDS = ("reach_avoid_3x3", "reach_avoid_5x5", "reach_avoid_8x8", "reach_avoid_12x12")
+#: (label, LearnConfig changes): with options; primitives only (defaults: random ties + cascade); and
+#: primitives only as before those two (lowest-index ties, no cascade), for comparison.
+MODES: tuple[tuple[str, dict[str, object]], ...] = (
+    ("yes", {"use_options": True}),
+    ("no", {"use_options": False}),
+    ("no, first ties, no cascade", {"use_options": False, "tie_break": "first", "cascade": False}),
+)
 
 
-def _med(xs: list[float]) -> float | None:
+def _med(xs: Sequence[float]) -> float | None:
     return statistics.median(xs) if xs else None
 
 
@@ -47,8 +55,8 @@ def paper_protocol(seeds: int, steps: int) -> None:
     for name in GRIDS:
         sc = load_scenario(EXAMPLES / f"{name}.toml")
         opt = optimal_cost_within(sc, 5_000_000)
-        for use_options in (True, False):
-            cfg = sc.learning.replace(fixed_steps=steps, batch_size=32, gamma=0.9, use_options=use_options)
+        for label, extra in MODES:
+            cfg = sc.learning.replace(fixed_steps=steps, batch_size=32, gamma=0.9, **extra)
             walls, cpus, rates, first, first_s, costs, ok = [], [], [], [], [], [], 0
             for seed in range(seeds):
                 c0 = time.process_time()
@@ -57,12 +65,12 @@ def paper_protocol(seeds: int, steps: int) -> None:
                 walls.append(res.stats.wall_seconds)
                 rates.append(res.stats.steps_per_second)
                 ok += res.certified
-                if res.first_certified_step is not None:
+                if res.first_certified_step is not None and res.first_certified_seconds is not None:
                     first.append(res.first_certified_step)
                     first_s.append(res.first_certified_seconds)
                 if res.plan_cost is not None and res.certified:
                     costs.append(sum(res.plan_cost))
-            print(f"| {name} | {'yes' if use_options else 'no'} | {_fmt(_med(walls))} | {_fmt(_med(cpus))} | "
+            print(f"| {name} | {label} | {_fmt(_med(walls))} | {_fmt(_med(cpus))} | "
                   f"{_fmt(_med(rates), ',.0f')} | {ok}/{seeds} | {_fmt(_med(first), ',.0f')} | "
                   f"{_fmt(_med(first_s))} | {_fmt(_med(costs), '.1f')} | "
                   f"{'–' if opt is None else sum(opt)} |", flush=True)
@@ -71,23 +79,29 @@ def paper_protocol(seeds: int, steps: int) -> None:
 
 def early_stop(seeds: int) -> None:
     print(f"### Default settings (early stop on a stable checked plan), {seeds} seeds\n")
-    print("| example | certified runs | median env steps | median wall s | median s to first check | "
-          "median plan cost | optimal |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
-    for name in (*GRIDS, "warehouse", "patrol", "patrol_two", "three_agents"):
+    print("| example | certified runs | median env steps | median steps to first check | median wall s | "
+          "median s to first check | median plan cost | optimal |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    runs = [(name, label, extra) for name in (*GRIDS, "warehouse", "patrol", "patrol_two", "three_agents")
+            for label, extra in MODES[:1]]
+    runs += [(name, label, extra) for name in GRIDS for label, extra in MODES[1:]]
+    for name, label, extra in runs:
         sc = load_scenario(EXAMPLES / f"{name}.toml")
         opt = optimal_cost_within(sc, 5_000_000)
-        steps, walls, first_s, costs, ok = [], [], [], [], 0
+        steps, walls, first, first_s, costs, ok = [], [], [], [], [], 0
         for seed in range(seeds):
-            res = learn(sc, seed=seed)
+            res = learn(sc, config=sc.learning.replace(**extra), seed=seed)
             ok += res.certified
             steps.append(res.stats.env_steps)
             walls.append(res.stats.wall_seconds)
-            if res.first_certified_seconds is not None:
+            if res.first_certified_step is not None and res.first_certified_seconds is not None:
+                first.append(res.first_certified_step)
                 first_s.append(res.first_certified_seconds)
             if res.plan_cost is not None and res.certified:
                 costs.append(sum(res.plan_cost))
-        print(f"| {name} | {ok}/{seeds} | {_fmt(_med(steps), ',.0f')} | {_fmt(_med(walls))} | "
+        shown = name if label == "yes" else f"{name}, no options" + ("" if label == "no" else label[2:])
+        print(f"| {shown} | {ok}/{seeds} | {_fmt(_med(steps), ',.0f')} | {_fmt(_med(first), ',.0f')} | "
+              f"{_fmt(_med(walls))} | "
               f"{_fmt(_med(first_s))} | {_fmt(_med(costs), '.1f')} | {'–' if opt is None else sum(opt)} |",
               flush=True)
     print()

@@ -11,10 +11,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["SHAPINGS", "LearnConfig"]
+__all__ = ["SHAPINGS", "TIE_BREAKS", "LearnConfig"]
 
 #: The shaping modes: potential-based (default), the paper's level reward, or none.
 SHAPINGS = ("potential", "paper", "none")
+
+#: How the behaviour policy breaks ties between equally valued joint options.
+TIE_BREAKS = ("auto", "first", "random")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,6 +77,20 @@ class LearnConfig:
         Intra-option learning (Sutton, Precup & Singh 1999): besides the executed joint option, store
         each step for every other joint option whose options (initiable there) would have taken the same
         primitive actions, so option values are learned from primitive experience and vice versa.
+    cascade : bool or None
+        After a step that raises the automaton's progress level or enters an accepting state from a
+        non-accepting one, replay the episode's stored transitions once in reverse order (newest
+        first), so the reward reaches the whole path at once (the paper's "cascade"). None (the
+        default) turns it on with primitive actions only (``use_options=False``), where it shortens the
+        way to a first plan, and off with options, where it measured slightly worse plan costs
+        (docs/learning.md).
+    tie_break : str
+        How the *behaviour* policy breaks ties between equally valued joint options: ``"first"`` (the
+        lowest index: the scenario's options in the order written, then the primitives), ``"random"``
+        (uniformly, from the run's generator) or ``"auto"`` (the default: first with options, random
+        without). With primitives only, the lowest index is "up" for every agent, which drags the
+        optimistic exploration of every fresh state upwards; random ties remove that bias. The
+        extracted greedy policy always breaks ties to the lowest index (deterministic plans).
     update_every : int
         Replay every ``update_every`` environment steps, with a batch of ``update_every * batch_size``
         transitions: the same number of replayed updates as the paper's "K per step", in fewer, larger
@@ -109,6 +126,8 @@ class LearnConfig:
     move_cost: float = -0.001
     use_options: bool = True
     intra_option: bool = False
+    cascade: bool | None = None
+    tie_break: str = "auto"
     update_every: int = 1
     q_init: float = 0.0
     check_max_states: int = 200_000
@@ -148,6 +167,8 @@ class LearnConfig:
             out.append(f"optimal_budget must be a non-negative integer, got {self.optimal_budget}")
         if self.shaping not in SHAPINGS:
             out.append(f"shaping must be one of {', '.join(SHAPINGS)}, got {self.shaping!r}")
+        if self.tie_break not in TIE_BREAKS:
+            out.append(f"tie_break must be one of {', '.join(TIE_BREAKS)}, got {self.tie_break!r}")
         return out
 
     @classmethod
@@ -156,7 +177,9 @@ class LearnConfig:
         out: dict[str, tuple[type, ...]] = {}
         for f in dataclasses.fields(cls):
             t = str(f.type)
-            if t.startswith("bool"):
+            if t.startswith("bool | None"):
+                out[f.name] = (bool, type(None))
+            elif t.startswith("bool"):
                 out[f.name] = (bool,)
             elif t.startswith("int | None"):
                 out[f.name] = (int, type(None))

@@ -23,7 +23,8 @@ from ltlrl.learning.extract import PlanCheck, greedy_plan
 from ltlrl.learning.shaping import make_shaping
 from ltlrl.policy import Policy
 
-__all__ = ["Curve", "LearnProgress", "LearnResult", "LearnStats", "learn", "policy_from_check"]
+__all__ = ["Curve", "LearnProgress", "LearnResult", "LearnStats", "learn", "policy_from_check",
+           "resolved_modes"]
 
 log = logging.getLogger(__name__)
 
@@ -287,6 +288,21 @@ class _Learner:
             self.ui = 0
         idx = (self.u[self.ui:self.ui + k] * size).astype(np.int64)
         self.ui += k
+        self._update(idx)
+
+    def sweep(self, since: int) -> None:
+        """The cascade: one backward pass over the transitions stored since count ``since``.
+
+        Applied newest first, each update sees its successor's fresh value, so a reward propagates
+        along the whole stored path in one pass (transitions already overwritten are skipped).
+        """
+        N = self.r_int.shape[0]
+        lo = max(since, self.r_count - N)
+        for c in range(self.r_count - 1, lo - 1, -1):
+            self._update(np.array([c % N], dtype=np.int64))
+
+    def _update(self, idx: np.ndarray) -> None:
+        k = int(idx.size)
         Q = self.Q
         rec = self.r_int[idx]
         madd = self.mask_add[rec[:, 1]]
@@ -321,6 +337,21 @@ def effective_alpha(config: LearnConfig, slip: float) -> float:
     if config.alpha is not None:
         return float(config.alpha)
     return 1.0 if slip == 0.0 else 0.5
+
+
+def resolved_modes(config: LearnConfig) -> tuple[bool, bool]:
+    """``(cascade, random_ties)`` after resolving the automatic settings (on without options).
+
+    Examples
+    --------
+    >>> resolved_modes(LearnConfig()), resolved_modes(LearnConfig(use_options=False))
+    ((False, False), (True, True))
+    >>> resolved_modes(LearnConfig(cascade=True, tie_break="random"))
+    (True, True)
+    """
+    cascade = (not config.use_options) if config.cascade is None else config.cascade
+    ties = config.tie_break == "random" or (config.tie_break == "auto" and not config.use_options)
+    return cascade, ties
 
 
 def _seed_value(seed: int | np.random.Generator | None) -> int | None:
@@ -427,6 +458,7 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
     move = world.move.tolist()
     action_tab = model.action
     intra, consistent = cfg.intra_option, model.consistent
+    cascade, rand_ties = resolved_modes(cfg)
 
     block = 4096
     uni = rng.random(block).tolist()
@@ -454,6 +486,7 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
     ep_ret = 0.0
     ep_best = 0
     ep_acc = 0
+    ep_mark = 0
     start_cells = list(world.start)
 
     def end_episode() -> None:
@@ -483,6 +516,7 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
                     q = max(succs0, key=lambda q2: (L.state_value(s, q2, cells, active), -q2))
                 row = L.row(s * nq + q)
                 ep_t, ep_ret, ep_acc = 0, 0.0, 0
+                ep_mark = L.r_count
                 ep_best = max(lv[q], 0)
                 need_reset = False
             # --- choose the joint option (idle agents only)
@@ -517,6 +551,14 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
                         jo = int(perm[j])
                 else:
                     j = int(np.argmax(vals))
+                    if rand_ties and vals[j] != _NEG_INF:
+                        ties = np.flatnonzero(vals == vals[j])
+                        if ties.size > 1:
+                            if ui + 1 > block:
+                                uni = rng.random(block).tolist()
+                                ui = 0
+                            j = int(ties[int(uni[ui] * ties.size)])
+                            ui += 1
                     if vals[j] == _NEG_INF:
                         if ep_t == 0:
                             log.warning("every joint option is rejected at the start: nothing to learn")
@@ -609,6 +651,9 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
                         L.intra(row, jo, r, terminal, nrows, s2, cells2, cons)
                 ep_ret += r
                 ep_t += 1
+                if cascade and not terminal and (lv[q2] > ep_best or (accepting[q2] and not accepting[q])):
+                    # the cascade: the automaton progressed, propagate it back over the episode at once
+                    L.sweep(ep_mark)
                 if lv[q2] > ep_best:
                     ep_best = lv[q2]
                 cells, s, q, row, active, code = cells2, s2, q2, row2, nact, code2
