@@ -362,7 +362,8 @@ def _expect_type(loc: _Locator, value: Any, types: type | tuple[type, ...], what
     tt = types if isinstance(types, tuple) else (types,)
     ok = isinstance(value, tt) and not (isinstance(value, bool) and bool not in tt)
     if not ok:
-        expected = " or ".join(_type_name(t()) if t is not type(None) else "nothing" for t in tt)
+        names = [_type_name(t()) for t in tt if t is not type(None)]
+        expected = " or ".join(names) + (" (or leave it out for the default)" if type(None) in tt else "")
         raise loc.error(f"{what} must be {expected}, got {_type_name(value)} {value!r}",
                         loc.value(table, key, index))
 
