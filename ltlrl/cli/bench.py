@@ -1,0 +1,347 @@
+"""``ltlrl bench``: run the benchmarks in parallel and regenerate docs/benchmarks.md and its figures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+from ltlrl.errors import LtlrlError
+
+__all__ = ["EXPERIMENTS", "ProgressBar", "add_parser", "find_root", "run"]
+
+#: The experiments ``--experiments`` may name.
+EXPERIMENTS = ("paper", "shaping", "scale", "peer")
+
+_MARKER = Path("examples") / "reach_avoid_3x3.toml"
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _experiments(text: str) -> frozenset[str]:
+    from ltlrl.errors import did_you_mean
+
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    for n in names:
+        if n not in EXPERIMENTS:
+            raise argparse.ArgumentTypeError(
+                f"unknown experiment {n!r}{did_you_mean(n, EXPERIMENTS)}; "
+                f"expected a comma-separated list of {', '.join(EXPERIMENTS)}"
+            )
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(EXPERIMENTS)}")
+    return frozenset(names)
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register the ``bench`` subcommand."""
+    p = subparsers.add_parser(
+        "bench",
+        help="run the benchmarks (paper's Table 2.1, shaping, scale, LCRL peer) and write the report",
+        description=(
+            "Runs independent learning/planning runs in parallel worker processes, writes one JSON "
+            "line per run to OUT/results.jsonl and regenerates the report (docs/benchmarks.md and "
+            "docs/img/bench_*.png; with --quick OUT/benchmarks.md). Must run inside the ltlrl "
+            "repository (it reads examples/ and bench/). Exit 0 when every run ran, 1 when some "
+            "run failed with an error, 2 on bad input."
+        ),
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="the smoke set: small grids, 1 seed, shorter budgets, no component scripts (< 2 min)",
+    )
+    p.add_argument(
+        "--seeds", type=_positive_int, default=5, metavar="N", help="seeds per setting (default 5)"
+    )
+    p.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=2,
+        metavar="N",
+        help="worker processes (default 2; 1 runs everything in this process)",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("bench-results"),
+        metavar="DIR",
+        help="raw results directory (default bench-results/)",
+    )
+    p.add_argument(
+        "--doc",
+        type=Path,
+        default=None,
+        metavar="FILE.md",
+        help="the report to write (default docs/benchmarks.md; with --quick DIR/benchmarks.md); "
+        "figures go to its folder's img/",
+    )
+    p.add_argument(
+        "--experiments",
+        type=_experiments,
+        default=frozenset(EXPERIMENTS),
+        metavar="LIST",
+        help=f"comma-separated subset of {','.join(EXPERIMENTS)} (default: all)",
+    )
+    p.add_argument(
+        "--lcrl-python",
+        default=None,
+        metavar="PATH",
+        help="Python of a virtual environment with LCRL installed (or set LTLRL_LCRL_PYTHON); "
+        "without it the peer is skipped",
+    )
+    p.add_argument(
+        "--no-components",
+        action="store_true",
+        help="do not run the component scripts (bench/*_bench.py, bench/gamma_effect.py)",
+    )
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="do not run anything: regenerate the report from DIR/results.jsonl",
+    )
+    p.add_argument(
+        "--root",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the ltlrl repository (default: found from the current directory)",
+    )
+    p.set_defaults(run=run)
+
+
+def find_root(explicit: Path | None) -> Path:
+    """The repository root: ``explicit``, else the current directory or a parent holding examples/."""
+    if explicit is not None:
+        if not (explicit / _MARKER).exists():
+            raise LtlrlError(f"--root {explicit}: not an ltlrl repository (expected {_MARKER} in it)")
+        return explicit.resolve()
+    here = Path.cwd().resolve()
+    for d in (here, *here.parents):
+        if (d / _MARKER).exists():
+            return d
+    pkg_root = Path(__file__).resolve().parents[2]
+    if (pkg_root / _MARKER).exists():
+        return pkg_root
+    raise LtlrlError(
+        f"run 'ltlrl bench' inside the ltlrl repository (no {_MARKER} found in {here} or its "
+        f"parents), or pass --root DIR"
+    )
+
+
+class ProgressBar:
+    """A small one-line progress bar on a terminal stream (silent when the stream is not a TTY)."""
+
+    def __init__(self, total: int, stream: TextIO = sys.stderr, width: int = 28) -> None:
+        self.total = max(total, 1)
+        self.stream = stream
+        self.width = width
+        self.t0 = time.perf_counter()
+        self.active = bool(getattr(stream, "isatty", lambda: False)())
+
+    def update(self, done: int, text: str = "") -> None:
+        """Redraw with ``done`` runs finished."""
+        if not self.active:
+            return
+        frac = done / self.total
+        fill = round(frac * self.width)
+        elapsed = time.perf_counter() - self.t0
+        eta = elapsed / done * (self.total - done) if done else 0.0
+        line = (
+            f"\r[{'#' * fill}{'.' * (self.width - fill)}] {done}/{self.total} "
+            f"{_clock(elapsed)} elapsed, ~{_clock(eta)} left  {text}"
+        )
+        self.stream.write(line[:150].ljust(150))
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the line."""
+        if self.active:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _load_average() -> float:
+    try:
+        return round(os.getloadavg()[0], 2)
+    except OSError:  # pragma: no cover - not on Linux/macOS
+        return float("nan")
+
+
+def _clock(s: float) -> str:
+    m, sec = divmod(int(s), 60)
+    return f"{m:02d}:{sec:02d}"
+
+
+def _command(args: argparse.Namespace, lcrl: str | None) -> str:
+    parts = ["ltlrl bench"]
+    if args.quick:
+        parts.append("--quick")
+    else:
+        parts.append(f"--seeds {args.seeds}")
+    parts.append(f"--jobs {args.jobs}")
+    parts.append(f"--out {args.out}")
+    if args.doc is not None:
+        parts.append(f"--doc {args.doc}")
+    if set(args.experiments) != set(EXPERIMENTS):
+        parts.append("--experiments " + ",".join(e for e in EXPERIMENTS if e in args.experiments))
+    if lcrl:
+        parts.append(f"--lcrl-python {lcrl}")
+    if args.no_components:
+        parts.append("--no-components")
+    return " ".join(parts)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark (or only regenerate its report) and print where the results went."""
+    from ltlrl._io import atomic_write_json, atomic_write_text
+    from ltlrl.bench import (
+        find_lcrl_python,
+        machine_info,
+        make_figures,
+        peer_grid,
+        plan_runs,
+        read_rows,
+        render_report,
+        run_components,
+        run_parallel,
+        versions,
+        write_rows,
+    )
+    from ltlrl.bench.report import extract_reading
+    from ltlrl.envs import load_scenario
+
+    root = find_root(args.root)
+    out: Path = args.out if args.out.is_absolute() else Path.cwd() / args.out
+    if args.doc is not None:
+        doc = args.doc if args.doc.is_absolute() else Path.cwd() / args.doc
+    else:
+        doc = out / "benchmarks.md" if args.quick else root / "docs" / "benchmarks.md"
+    img_dir = doc.parent / "img"
+    results = out / "results.jsonl"
+
+    if args.report_only:
+        if not results.exists():
+            raise LtlrlError(
+                f"--report-only: {results} does not exist (run 'ltlrl bench --out {args.out}' first)"
+            )
+        try:
+            rows = read_rows(results)
+            meta = json.loads((out / "meta.json").read_text()) if (out / "meta.json").exists() else {}
+            comps = (
+                json.loads((out / "components.json").read_text())
+                if (out / "components.json").exists()
+                else []
+            )
+        except (json.JSONDecodeError, OSError) as exc:
+            raise LtlrlError(f"--report-only: cannot read the results in {out}: {exc}") from None
+    else:
+        notes: list[str] = []
+        lcrl_python: str | None = None
+        peer_grids: dict[str, dict[str, Any]] = {}
+        if "peer" in args.experiments:
+            lcrl_python, note = find_lcrl_python(args.lcrl_python)
+            if note:
+                notes.append(note)
+            for n in (3,) if args.quick else (3, 5, 8, 12):
+                rel = f"examples/single_agent_{n}x{n}.toml"
+                peer_grids[rel] = peer_grid(load_scenario(root / rel))
+        specs = plan_runs(
+            quick=args.quick,
+            seeds=args.seeds,
+            experiments=args.experiments,
+            lcrl_python=lcrl_python,
+            peer_grids=peer_grids,
+            root=str(root),
+        )
+        out.mkdir(parents=True, exist_ok=True)
+        started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+        load0 = _load_average()
+        t0 = time.perf_counter()
+        bar = ProgressBar(len(specs))
+        bar.update(0, "starting")
+
+        partial = out / "results.partial.jsonl"  # rows as they finish: an interrupted run keeps them
+        partial.write_text("")
+
+        def on_result(done: int, total: int, row: dict[str, Any]) -> None:
+            with partial.open("a") as fh:
+                fh.write(json.dumps(row, sort_keys=True) + "\n")
+            bar.update(
+                done, f"{row.get('scenario')}:{row.get('variant')}:s{row.get('seed')} {row.get('verdict')}"
+            )
+
+        try:
+            rows = run_parallel(specs, jobs=args.jobs, on_result=on_result)
+        finally:
+            bar.close()
+        write_rows(results, rows)  # before the component scripts: their failure cannot lose the runs
+        partial.unlink()
+        runs_wall, load1 = time.perf_counter() - t0, _load_average()
+        comps = []
+        if not args.quick and not args.no_components:
+
+            def on_start(script: str) -> None:
+                if sys.stderr.isatty():
+                    print(f"running {script} ...", file=sys.stderr)
+
+            comps = [c.to_dict() for c in run_components(root, img_dir=img_dir, on_start=on_start)]
+        elif args.quick:
+            notes.append(
+                "--quick: the component scripts (bench/*_bench.py, bench/gamma_effect.py) were not run"
+            )
+        lcrl_cmd = lcrl_python if lcrl_python else None
+        meta = {
+            "command": _command(args, lcrl_cmd),
+            "quick": args.quick,
+            "seeds": 1 if args.quick else args.seeds,
+            "jobs": args.jobs,
+            "started": started,
+            "wall_s": round(runs_wall, 1),
+            "components_s": round(time.perf_counter() - t0 - runs_wall, 1),
+            "n_runs": len(rows),
+            "load": [load0, load1],
+            "machine": machine_info(),
+            "versions": versions(),
+            "notes": notes,
+            "results": os.path.relpath(results, root) if results.is_relative_to(root) else str(results),
+            "peer_setup": "python3 -m venv /tmp/lcrl-venv && /tmp/lcrl-venv/bin/pip install lcrl dill",
+        }
+        atomic_write_json(out / "meta.json", meta)
+        atomic_write_json(out / "components.json", comps)
+
+    figures = make_figures(rows, img_dir)
+    previous = doc.read_text() if doc.exists() else ""
+    text = render_report(
+        rows,
+        meta=meta,
+        doc_path=doc,
+        img_dir=img_dir,
+        components=comps,
+        reading=extract_reading(previous),
+        figures=figures,
+    )
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(doc, text)
+    errors = [r for r in rows if r.get("verdict") == "error"]
+    certified = sum(1 for r in rows if r.get("verdict") in ("certified", "success"))
+    print(f"{len(rows)} runs ({certified} certified/successful, {len(errors)} errors): {results}")
+    print(f"report: {doc}" + (f" (+ {len(figures)} figures in {img_dir})" if figures else ""))
+    for r in errors[:5]:
+        print(
+            f"  error in {r.get('scenario')}/{r.get('variant')}/seed {r.get('seed')}: {r.get('error')}",
+            file=sys.stderr,
+        )
+    return 1 if errors else 0
