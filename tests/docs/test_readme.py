@@ -47,3 +47,14 @@ def test_readme_main_job_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
         out = capsys.readouterr()
         assert code == 0, f"{step!r} exited {code}: {out.err}"
     assert "certified" in out.out
+
+
+def test_readme_python_example_runs(monkeypatch: pytest.MonkeyPatch,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    (code,) = re.findall(r"```python\n(.*?)\n```", text, flags=re.S)
+    monkeypatch.chdir(ROOT)
+    exec(compile(code, "README.md", "exec"), {})
+    printed = capsys.readouterr().out.strip()
+    expected = code.rsplit("# ", 1)[1].strip()  # the comment on the last line says what it prints
+    assert printed == expected
