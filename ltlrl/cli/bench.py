@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from ltlrl.cli._args import positive_int
 from ltlrl.errors import LtlrlError
 
 __all__ = ["EXPERIMENTS", "ProgressBar", "add_parser", "find_root", "run"]
@@ -18,16 +19,6 @@ __all__ = ["EXPERIMENTS", "ProgressBar", "add_parser", "find_root", "run"]
 EXPERIMENTS = ("paper", "shaping", "scale", "peer")
 
 _MARKER = Path("examples") / "reach_avoid_3x3.toml"
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
 
 
 def _experiments(text: str) -> frozenset[str]:
@@ -64,11 +55,11 @@ def add_parser(subparsers: Any) -> None:
         help="the smoke set: small grids, 1 seed, shorter budgets, no component scripts (< 2 min)",
     )
     p.add_argument(
-        "--seeds", type=_positive_int, default=5, metavar="N", help="seeds per setting (default 5)"
+        "--seeds", type=positive_int, default=5, metavar="N", help="seeds per setting (default 5)"
     )
     p.add_argument(
         "--jobs",
-        type=_positive_int,
+        type=positive_int,
         default=2,
         metavar="N",
         help="worker processes (default 2; 1 runs everything in this process)",

@@ -8,21 +8,12 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
+from ltlrl.cli._args import positive_int
 from ltlrl.config import SHAPINGS
 
 __all__ = ["ProgressBar", "add_parser", "run"]
 
 EXIT_INTERRUPTED = 130
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text.replace("_", ""))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
 
 
 def _seed(text: str) -> int:
@@ -50,9 +41,9 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("scenario", metavar="SCENARIO.toml", help="the scenario file")
     p.add_argument("--out", required=True, metavar="RUN_DIR", help="the run directory to create")
     p.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed (default: 0)")
-    p.add_argument("--steps", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--steps", type=positive_int, default=None, metavar="N",
                    help="run exactly N environment steps (the paper's fixed protocol; no early stop)")
-    p.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--max-steps", type=positive_int, default=None, metavar="N",
                    help="budget of environment steps when stopping early (default: the scenario's "
                         "[learning] max_steps)")
     p.add_argument("--shaping", choices=SHAPINGS, default=None,

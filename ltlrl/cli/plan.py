@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ltlrl.cli._args import positive_int
 from ltlrl.errors import RunDirError
 
 __all__ = ["add_parser", "run"]
@@ -33,21 +34,11 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--out", metavar="RUN_DIR",
                    help="write a run directory (scenario.toml, policy.json, run.json) for 'ltlrl verify'")
     p.add_argument("--force", action="store_true", help="write into a non-empty --out directory")
-    p.add_argument("--max-states", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--max-states", type=positive_int, default=None, metavar="N",
                    help="refuse products with more than N states (default: about 1.2e9, ~6 GB)")
     p.add_argument("--backend", default="auto", choices=("auto", "builtin", "spot"),
                    help="LTL-to-Büchi translation backend (default: auto)")
     p.set_defaults(run=run)
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
 
 
 def _check_out(out: Path, *, force: bool) -> None:
