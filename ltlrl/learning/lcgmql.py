@@ -533,22 +533,16 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
                     ui = 0
                 u = uni[ui]
                 ui += 1
+                chosen: int | None = None  # None: a dead end, every permissible joint option is rejected
                 if u < eps:
                     j = int(uni[ui] * perm.size)
                     ui += 1
                     if vals[j] == _NEG_INF:
                         ok = perm[vals != _NEG_INF]
-                        if ok.size == 0:  # a dead end: every permissible joint option is rejected here
-                            if ep_t == 0:
-                                log.warning("every joint option is rejected at the start: nothing to learn")
-                                break
-                            end_episode()
-                            need_reset = True
-                            continue
-                        j = -1
-                        jo = int(ok[int(uni[ui - 1] * ok.size)])
+                        if ok.size:
+                            chosen = int(ok[int(uni[ui - 1] * ok.size)])
                     else:
-                        jo = int(perm[j])
+                        chosen = int(perm[j])
                 else:
                     j = int(np.argmax(vals))
                     if rand_ties and vals[j] != _NEG_INF:
@@ -559,14 +553,16 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
                                 ui = 0
                             j = int(ties[int(uni[ui] * ties.size)])
                             ui += 1
-                    if vals[j] == _NEG_INF:
-                        if ep_t == 0:
-                            log.warning("every joint option is rejected at the start: nothing to learn")
-                            break
-                        end_episode()
-                        need_reset = True
-                        continue
-                    jo = int(perm[j])
+                    if vals[j] != _NEG_INF:
+                        chosen = int(perm[j])
+                if chosen is None:
+                    if ep_t == 0:
+                        log.warning("every joint option is rejected at the start: nothing to learn")
+                        break
+                    end_episode()
+                    need_reset = True
+                    continue
+                jo = chosen
                 opts = jo_digits[jo]
             else:
                 opts = tuple(active)
