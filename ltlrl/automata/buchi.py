@@ -682,12 +682,13 @@ class BuchiAutomaton:
 
     def to_dot(self, *, title: str | None = None, highlight_states: Iterable[int] = (),
                highlight_edges: Iterable[tuple[int, int]] = (),
-               levels: Mapping[int, int | None] | None = None, id_prefix: str | None = None) -> str:
+               levels: Mapping[int, int | None] | None = None, id_prefix: str | None = None,
+               factor: bool | None = None) -> str:
         """DOT text in Spot's visual conventions (see :func:`ltlrl.automata.dot.to_dot`)."""
         from ltlrl.automata.dot import to_dot
 
         return to_dot(self, title=title, highlight_states=highlight_states, highlight_edges=highlight_edges,
-                      levels=levels, id_prefix=id_prefix)
+                      levels=levels, id_prefix=id_prefix, factor=factor)
 
     def _repr_svg_(self) -> str | None:
         """SVG for Jupyter; None and a warning saying what to install when Graphviz's dot is missing."""

@@ -6,9 +6,9 @@ from collections.abc import Iterable, Mapping
 
 from ltlrl._style import FONT, VIOLATION
 from ltlrl.automata.buchi import BuchiAutomaton
-from ltlrl.ltl.formula import Formula
+from ltlrl.ltl.formula import TRUE, Formula
 
-__all__ = ["MAX_DRAWN_STATES", "SCC_COLORS", "guard_text", "to_dot"]
+__all__ = ["FACTOR_MIN_APS", "MAX_DRAWN_STATES", "SCC_COLORS", "common_literals", "guard_text", "to_dot"]
 
 #: Drawings above this many states are truncated (BFS order from the initial state) with a "…" node.
 MAX_DRAWN_STATES = 50
@@ -16,6 +16,10 @@ MAX_DRAWN_STATES = 50
 #: Cluster fill colours: accepting SCC, rejecting SCC (live but without an accepting cycle), dead SCC.
 SCC_COLORS = {"accepting": "#c1f1c1", "rejecting": "#f1c1c1", "dead": "#e0e0e0"}
 HIGHLIGHT = VIOLATION
+
+#: From this many propositions on, the literals every edge requires (``!obs``, ``!collision`` of a task's
+#: ``G !p`` parts) are printed once, under the title, instead of on every edge.
+FACTOR_MIN_APS = 3
 
 
 def guard_text(guard: Formula) -> str:
@@ -30,6 +34,45 @@ def guard_text(guard: Formula) -> str:
     from ltlrl.ltl import to_string
 
     return to_string(guard)
+
+
+def common_literals(aut: BuchiAutomaton, edges: Iterable[tuple[int, Formula, int]] | None = None,
+                    ) -> tuple[Formula, list[Formula]]:
+    """The literals every edge's guard implies, and each guard without them (Spot-style minimal DNF).
+
+    Returns ``(common, guards)``: ``common`` is the conjunction of the literals (``TRUE`` when there are
+    none; then ``guards`` are the edges' own guards, unchanged), and ``guards[k]`` is edge ``k``'s guard
+    with those literals set to the value they must have, printed compactly — ``common & guards[k]`` is
+    the edge's guard again. ``edges`` defaults to all of ``aut.edges``.
+
+    Examples
+    --------
+    >>> from ltlrl.automata import translate
+    >>> common, guards = common_literals(translate("F goal & G !obs", backend="builtin"))
+    >>> str(common), [str(g) for g in guards]
+    ('!obs', ['!goal', 'goal', 'true'])
+    """
+    from ltlrl.automata._bdd import algebra
+    from ltlrl.automata._guards import term_formula
+
+    todo = list(aut.edges if edges is None else edges)
+    originals = [guard for _src, guard, _dst in todo]
+    if not todo:
+        return TRUE, originals
+    alg = algebra()
+    index = {ap: j for j, ap in enumerate(aut.aps)}
+    bdds = [alg.from_formula(guard, index) for guard in originals]
+    value = care = 0
+    for j in range(len(aut.aps)):
+        for positive in (True, False):
+            lit = alg.lit(j, positive)
+            if all(alg.implies(u, lit) for u in bdds):
+                care |= 1 << j
+                value |= (1 << j) if positive else 0
+    if not care:
+        return TRUE, originals
+    names = [f"v{j}" for j in range(len(aut.aps)) if care >> j & 1]
+    return term_formula(aut.aps, (value, care)), [alg.to_formula(alg.exist(names, u), aut.aps) for u in bdds]
 
 
 def _esc(s: str) -> str:
@@ -54,7 +97,8 @@ def _draw_order(aut: BuchiAutomaton) -> list[int]:
 
 def to_dot(aut: BuchiAutomaton, *, title: str | None = None, highlight_states: Iterable[int] = (),
            highlight_edges: Iterable[tuple[int, int]] = (),
-           levels: Mapping[int, int | None] | None = None, id_prefix: str | None = None) -> str:
+           levels: Mapping[int, int | None] | None = None, id_prefix: str | None = None,
+           factor: bool | None = None) -> str:
     """The automaton as DOT text, drawn like Spot draws automata.
 
     ``rankdir=LR``; an invisible point ``I`` points at the initial state; states are circles, accepting
@@ -65,6 +109,11 @@ def to_dot(aut: BuchiAutomaton, *, title: str | None = None, highlight_states: I
     Above :data:`MAX_DRAWN_STATES` states, the first ones in BFS order are drawn and a ``…`` node marks
     the rest. With ``id_prefix`` (e.g. ``"aut-"``) the SVG elements get ids the step-through page uses:
     ``{prefix}q{state}`` for states and ``{prefix}e{k}`` for ``aut.edges[k]``. The output is deterministic.
+
+    Automata over many propositions stay readable: with ``factor`` (by default when the automaton has at
+    least :data:`FACTOR_MIN_APS` propositions) the literals every drawn edge requires
+    (:func:`common_literals`: typically ``!collision & !obs``) are said once under the title, "every edge
+    also requires …", and each edge shows only the rest of its guard, as a minimal DNF.
 
     Examples
     --------
@@ -80,6 +129,16 @@ def to_dot(aut: BuchiAutomaton, *, title: str | None = None, highlight_states: I
     truncated = len(order) > MAX_DRAWN_STATES
     drawn = order[:MAX_DRAWN_STATES]
     drawn_set = set(drawn)
+    shown = [k for k, (src, _g, dst) in enumerate(aut.edges) if src in drawn_set and dst in drawn_set]
+    texts = {k: guard_text(aut.edges[k][1]) for k in shown}
+    if factor is None:
+        factor = len(aut.aps) >= FACTOR_MIN_APS
+    if factor and len(shown) > 1:
+        common, rest = common_literals(aut, [aut.edges[k] for k in shown])
+        if common != TRUE:
+            texts = {k: guard_text(g) for k, g in zip(shown, rest, strict=True)}
+            note = f"every edge also requires {guard_text(common)}"
+            title = note if title is None else f"{title}\n{note}"
     lines = ["digraph G {", "  rankdir=LR", f'  node [shape=circle, fontname="{FONT}"]',
              f'  edge [fontname="{FONT}"]', f'  fontname="{FONT}"']
     if id_prefix is not None:
@@ -126,9 +185,9 @@ def to_dot(aut: BuchiAutomaton, *, title: str | None = None, highlight_states: I
         lines += [node_line(q, "  ") for q in drawn]
 
     by_pair: dict[tuple[int, int], list[tuple[int, str]]] = {}
-    for k, (src, guard, dst) in enumerate(aut.edges):
-        if src in drawn_set and dst in drawn_set:
-            by_pair.setdefault((src, dst), []).append((k, guard_text(guard)))
+    for k in shown:
+        src, _guard, dst = aut.edges[k]
+        by_pair.setdefault((src, dst), []).append((k, texts[k]))
     pos = {q: i for i, q in enumerate(drawn)}
     for (src, dst) in sorted(by_pair, key=lambda e: (pos[e[0]], pos[e[1]])):
         for k, label in sorted(by_pair[(src, dst)], key=lambda e: e[1]):

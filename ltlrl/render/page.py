@@ -335,6 +335,13 @@ def _legend(data: dict[str, Any]) -> str:
     return "\n".join([*parts, keys])
 
 
+#: The button of a picture pane that shows it over the whole window (the page goes on stepping under it:
+#: the keys still work, and the zoomed pane says the step and the letter; Escape or the button again closes).
+_ZOOM = ('<span class="zoom-status" aria-hidden="true"></span>'
+         '<button type="button" class="zoom" aria-pressed="false" title="show this picture over the whole '
+         'window (Esc closes)">⤢ enlarge</button>')
+
+
 def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_svg: str | None) -> str:
     esc = html.escape
     payload = json.dumps(data, ensure_ascii=False, separators=(",", ":")).replace("</", "<\\/")
@@ -346,7 +353,7 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
     grid = ""
     robots = ""
     if grid_svg is not None:
-        grid = (f'<section class="pane" id="grid-pane"><h2>the grid at step t</h2>'
+        grid = (f'<section class="pane" id="grid-pane"><h2>the grid at step t{_ZOOM}</h2>'
                 f'<div class="svg">{grid_svg}</div></section>')
         robots = ('<div><span class="label">robots (cell, option they run next)</span><ul id="robots">' +
                   "".join(
@@ -382,7 +389,7 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
 <div class="stage{' no-grid' if grid_svg is None else ''}">
 {grid}
 <div class="side">
-<section class="pane" id="aut-pane"><h2>the automaton of φ: the current state, the edge just taken</h2>
+<section class="pane" id="aut-pane"><h2>the automaton of φ: the current state, the edge just taken{_ZOOM}</h2>
 <div class="svg">{aut_svg}</div></section>
 <section id="status" aria-live="polite">
 <div><span class="label">time step</span><span id="time"></span><br><span id="loopnote"></span></div>

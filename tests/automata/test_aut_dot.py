@@ -87,3 +87,29 @@ def test_repr_svg_is_none_without_dot(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(shutil, "which", lambda name: None)
     with pytest.warns(PictureUnavailableWarning, match="apt-get install graphviz"):
         assert sample()._repr_svg_() is None
+
+
+def test_many_propositions_print_common_literals_once() -> None:
+    """A task's ``G !obs & G !collision`` is said once under the title, not on every edge."""
+    from ltlrl.automata import translate
+    from ltlrl.automata.dot import common_literals
+    from ltlrl.ltl import evaluate, parse
+
+    task = "F(pick1 & F drop1) & F(pick2 & F drop2) & G !obs & G !collision"
+    aut = translate(task, backend="builtin")
+    text = aut.to_dot(title=task)
+    assert "every edge also requires !collision & !obs" in text
+    edge_labels = [line for line in text.splitlines() if " -> " in line and "label=" in line]
+    assert len(edge_labels) == len(aut.edges)
+    assert not any("obs" in line or "collision" in line for line in edge_labels)
+    assert '8 -> 8 [label="true"]' in text and '6 -> 8 [label="drop2"]' in text
+    common, rest = common_literals(aut)
+    for (_src, guard, _dst), short in zip(aut.edges, rest, strict=True):  # the same letters as before
+        for bits in range(1 << len(aut.aps)):
+            letter = frozenset(p for j, p in enumerate(aut.aps) if bits >> j & 1)
+            assert evaluate(guard, [], [letter]) == evaluate(common & short, [], [letter])
+    assert common == parse("!collision & !obs")
+    # few propositions: whole guards, as before; and factor=False keeps them for any automaton
+    small = translate("F goal & G !obs", backend="builtin")
+    assert "every edge" not in small.to_dot() and "every edge" not in aut.to_dot(factor=False)
+    assert "every edge also requires !obs" in small.to_dot(factor=True)

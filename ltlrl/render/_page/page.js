@@ -119,7 +119,20 @@
       chips[i].classList.toggle("now", i === t);
       chips[i].setAttribute("aria-current", i === t ? "step" : "false");
     }
+    var status = document.querySelectorAll(".zoom-status");
+    for (i = 0; i < status.length; i++) { status[i].textContent = "t = " + step.t + "   letter " + step.letter; }
     document.body.setAttribute("data-step", String(t));
+  }
+
+  function zoom(pane, on) {  // one picture over the whole window; the page keeps stepping under it
+    var panes = document.querySelectorAll(".pane");
+    for (var k = 0; k < panes.length; k++) {
+      var z = on && panes[k] === pane;
+      panes[k].classList.toggle("zoomed", z);
+      panes[k].querySelector("button.zoom").setAttribute("aria-pressed", z ? "true" : "false");
+      panes[k].querySelector("button.zoom").textContent = z ? "✕ close (Esc)" : "⤢ enlarge";
+    }
+    document.body.classList.toggle("has-zoom", on);
   }
 
   function next() {
@@ -191,8 +204,16 @@
       else if (ev.key === " " || ev.key === "k") { ev.preventDefault(); if (timer === null) { play(); } else { pause(); } }
       else if (ev.key === "Home") { pause(); show(0); }
       else if (ev.key === "End") { pause(); show(run.steps.length - 1); }
+      else if (ev.key === "Escape") { zoom(null, false); }
       else { return; }
     });
+    var zooms = document.querySelectorAll(".pane button.zoom");
+    for (var z = 0; z < zooms.length; z++) {
+      zooms[z].addEventListener("click", function () {
+        var pane = this.closest(".pane");
+        zoom(pane, !pane.classList.contains("zoomed"));
+      });
+    }
     var buttons = document.querySelectorAll("#runs button");
     for (var i = 0; i < buttons.length; i++) {
       (function (k) { buttons[k].addEventListener("click", function () { choose(k); }); })(i);
