@@ -6,7 +6,10 @@ the robots (numbered discs in their colours) at their start cells, the task unde
 legend. A plan (:func:`plan_figure`) adds each robot's path in the robot's colour, the kind of option
 that made a step as the line style (``go_to`` solid, primitive actions dashed, ``avoid_obstacle``
 dotted), the arrival time of every step, the waits (``wait t=0–4``), the loop of a lasso (``↻``) and
-marks on cells (:class:`CellMark`: the ✗ of a counterexample at the cell and time where it fails).
+marks on cells (:class:`CellMark`: the ✗ of a counterexample at the cell and time where it fails). Plan
+labels never overlap (each takes the first free spot along its arrow; where paths crowd some step numbers
+are left out, and the legend says so), and big grids are drawn with smaller cells so that a picture is
+at most :data:`MAX_PICTURE_WIDTH_IN` inches (1240 pixels) wide: it fits a screen or a projector.
 
 The SVG elements carry ids the step-through page (:mod:`ltlrl.render.page`) moves and highlights:
 ``cell-R-C`` (every cell), ``robot-I`` and ``robot-I-label`` (robot ``I``'s disc and number),
@@ -190,8 +193,9 @@ def _draw_grid(ax: Axes, world_or_scenario: GridWorld | Scenario, starts: Sequen
     ax.set_xlim(0, w)
     ax.set_ylim(h, 0)
     ax.set_aspect("equal")
-    ax.set_xticks([x + 0.5 for x in range(w)], [str(x) for x in range(w)], fontsize=7)
-    ax.set_yticks([y + 0.5 for y in range(h)], [str(y) for y in range(h)], fontsize=7)
+    every = 1 if cell_inches(grid) >= 0.25 else 5  # small cells: every 5th coordinate, 2-digit ones fit
+    ax.set_xticks([x + 0.5 for x in range(0, w, every)], [str(x) for x in range(0, w, every)], fontsize=7)
+    ax.set_yticks([y + 0.5 for y in range(0, h, every)], [str(y) for y in range(0, h, every)], fontsize=7)
     ax.tick_params(length=0)
     for spine in ax.spines.values():
         spine.set_visible(False)
@@ -199,6 +203,25 @@ def _draw_grid(ax: Axes, world_or_scenario: GridWorld | Scenario, starts: Sequen
 
 #: The largest grid drawn as a picture (one patch per cell; the figure grows with the grid).
 MAX_PICTURE_CELLS = 200 * 200
+
+#: The widest picture in inches (at 100 dpi: pixels / 100): a map or plan of a big grid still fits a
+#: 1280-pixel screen or projector, its cells drawn smaller.
+MAX_PICTURE_WIDTH_IN = 12.4
+
+
+def cell_inches(grid: GridMap) -> float:
+    """The side of a cell in the pictures, in inches: small grids drawn larger, big ones within
+    :data:`MAX_PICTURE_WIDTH_IN` (the legend takes 2.8 inches beside the grid).
+
+    Examples
+    --------
+    >>> from ltlrl.envs.grid import GridMap
+    >>> small, big = GridMap.from_rows(["." * 5] * 5), GridMap.from_rows(["." * 32] * 32)
+    >>> cell_inches(small), round(cell_inches(big), 4)
+    (0.85, 0.3)
+    """
+    cell = min(0.85, max(0.55, 5.4 / max(grid.width, grid.height)))
+    return min(cell, (MAX_PICTURE_WIDTH_IN - 2.8) / grid.width)
 
 
 def _figure(grid: GridMap) -> tuple[Figure, Axes]:
@@ -211,7 +234,7 @@ def _figure(grid: GridMap) -> tuple[Figure, Axes]:
     _mpl()
     from matplotlib.figure import Figure
 
-    cell = min(0.85, max(0.55, 5.4 / max(grid.width, grid.height)))  # inches: small grids drawn larger
+    cell = cell_inches(grid)
     size = (cell * grid.width + 2.8, cell * grid.height + 1.2)
     fig = Figure(figsize=size, dpi=100)
     ax = fig.add_subplot(1, 1, 1)
@@ -277,8 +300,8 @@ def _draw_marks(ax: Axes, marks: Sequence[CellMark]) -> list[Any]:
         ax.add_patch(ring)
         ax.text(c + 0.82, r + 0.2, m.symbol, ha="center", va="center", fontsize=13, color=m.colour,
                 fontweight="bold", zorder=15)
-        if m.note:
-            ax.text(c + 0.5, r + 0.93, m.note, ha="center", va="bottom", fontsize=7, color=m.colour,
+        if m.note:  # beside the symbol, on the cell's top line (the bottom line names the region)
+            ax.text(c + 0.68, r + 0.2, m.note, ha="right", va="center", fontsize=7, color=m.colour,
                     fontweight="bold", zorder=15, bbox={"boxstyle": "round,pad=0.1", "facecolor": "white",
                                                        "edgecolor": "none", "alpha": 0.85})
         if m.legend and m.legend not in handles:
@@ -314,6 +337,64 @@ def _waits(cells: Sequence[Cell], loop_start: int | None) -> list[tuple[int, int
     return out
 
 
+class _Labels:
+    """Where the plan's small labels go: the first free spot among the candidates, so that none overlaps.
+
+    Sizes are estimated from the font size and the cell size (data units are cells; the estimate errs on
+    the large side). A label that finds no free spot is left out and counted, unless ``must``: then it
+    goes to its first spot. Boxes are kept in buckets by cell, so a long run is placed in linear time.
+    """
+
+    def __init__(self, cell_in: float, width: int, height: int) -> None:
+        self.cell_in = cell_in
+        self.width, self.height = width, height
+        self.buckets: dict[tuple[int, int], list[tuple[float, float, float, float]]] = {}
+        self.left_out = 0
+
+    def size(self, text: str, fontsize: float) -> tuple[float, float]:
+        lines = text.split("\n")
+        width_pt = 0.62 * fontsize * max(len(line) for line in lines) + 0.3 * fontsize + 2.0  # bold, padded
+        height_pt = 1.3 * fontsize * len(lines) + 3.0
+        return width_pt / 72 / self.cell_in, height_pt / 72 / self.cell_in
+
+    def _cells(self, box: tuple[float, float, float, float]) -> list[tuple[int, int]]:
+        return [(cx, cy) for cx in range(int(box[0] // 1), int(box[2] // 1) + 1)
+                for cy in range(int(box[1] // 1), int(box[3] // 1) + 1)]
+
+    def _free(self, box: tuple[float, float, float, float]) -> bool:
+        return all(box[2] <= b[0] or b[2] <= box[0] or box[3] <= b[1] or b[3] <= box[1]
+                   for cell in self._cells(box) for b in self.buckets.get(cell, ()))
+
+    def block(self, text: str, fontsize: float, x: float, y: float) -> None:
+        """Keep the labels off a text drawn elsewhere, centred at ``(x, y)``."""
+        w, h = self.size(text, fontsize)
+        self._add((x - w / 2, y - h / 2, x + w / 2, y + h / 2))
+
+    def block_disc(self, cell: Cell) -> None:
+        """Keep the labels off a robot's disc (radius 0.26) at the centre of ``cell``."""
+        r, c = cell
+        self._add((c + 0.24, r + 0.24, c + 0.76, r + 0.76))
+
+    def _add(self, box: tuple[float, float, float, float]) -> None:
+        for cell in self._cells(box):
+            self.buckets.setdefault(cell, []).append(box)
+
+    def place(self, text: str, fontsize: float, spots: Sequence[tuple[float, float]], *, va: str = "center",
+              must: bool = False) -> tuple[float, float] | None:
+        w, h = self.size(text, fontsize)
+        for k, (x, y) in enumerate([*spots, spots[0]] if must else spots):
+            x = min(max(x, w / 2), self.width - w / 2)  # inside the grid (a wide note is pushed in)
+            top = y - h / 2 if va == "center" else y
+            top = min(max(top, 0.0), self.height - h)
+            y = top + h / 2 if va == "center" else top
+            box = (x - w / 2, top, x + w / 2, top + h)
+            if k == len(spots) or self._free(box):
+                self._add(box)
+                return x, y
+        self.left_out += 1
+        return None
+
+
 def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping[str, Any]], *,
                 title: str | None = None, loop_start: int | None = None,
                 marks: Sequence[CellMark] = ()) -> Figure:
@@ -323,6 +404,10 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
     its arrival time; a robot that stays put gets a ``wait t=a–b`` note in its cell (``stays from t=a``
     when the lasso ends there forever). With ``loop_start`` (the index where the lasso's cycle starts)
     the step from the last state back to ``steps[loop_start]`` is drawn too and marked ``↻``.
+
+    Labels never overlap: each goes to the first free spot along its arrow (or beside it); where the
+    paths are too dense, some step numbers are left out — never the first, the last, the ↻ one or every
+    fifth — and the legend says how many.
     """
     from matplotlib.lines import Line2D
     from matplotlib.patches import FancyArrowPatch
@@ -345,6 +430,32 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
     if loop_start is not None:
         moves.append(len(steps) - 1)  # the step back into the cycle
     used: set[str] = set()
+    labels = _Labels(cell_inches(grid), grid.width, grid.height)
+    for (_region, text, _fill, _entry), (_r, cells) in zip(region_legend(world_or_scenario),
+                                                          grid.region_cells, strict=True):
+        r, c = min(cells)  # where _draw_grid writes the region's propositions
+        labels.block("\n".join(textwrap.wrap(text, 9)[:2]), 7.5, c + 0.5, r + 0.82)
+    for cell in starts:
+        labels.block_disc(cell)
+    for m in marks:  # the ✗ and its note, on the cell's top line (_draw_marks)
+        labels.block(f"{m.note} {m.symbol}", 10, m.cell[1] + 0.55, m.cell[0] + 0.2)
+    wait_notes = []  # placed first: they are fewer and say more
+    for i in range(n):
+        for t0, t1, forever in _waits([p[i] for p in path], loop_start):
+            r, c = path[t0][i]
+            text = f"stays from t={t0}" if forever else f"wait t={t0}–{t1}"
+            spots = [(c + 0.5, r + 0.04 + 0.18 * ((i + j) % 5)) for j in range(5)]
+            at = labels.place(text, 6, spots, va="top", must=True)
+            wait_notes.append((at, text, robot_colour(i)))
+    for at, text, colour in wait_notes:
+        ax.text(*at, text, ha="center", va="top", fontsize=6, color=colour, fontweight="bold", zorder=14,
+                bbox={"boxstyle": "round,pad=0.12", "facecolor": "white", "edgecolor": colour,
+                      "linewidth": 0.6, "alpha": 0.95})
+    numbers: list[tuple[bool, int, int, str, list[tuple[float, float]], str]] = []
+    after = [*range(1, len(steps)), loop_start]  # the step each move arrives at
+    ends = [[t for t in moves if path[t][i] != path[after[t]][i]] for i in range(n)]  # type: ignore[index]
+    first = [e[0] if e else -1 for e in ends]  # each robot's first and last move are always numbered
+    last = [e[-1] if e else -1 for e in ends]
     for t in moves:
         a = path[t]
         b = path[t + 1] if t + 1 < len(steps) else path[loop_start]  # type: ignore[index]
@@ -368,21 +479,24 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
             ax.add_patch(FancyArrowPatch(head, p1, arrowstyle="-|>", mutation_scale=10, color=colour,
                                          linewidth=0, shrinkA=0, shrinkB=3, zorder=7))
             label = f"↻{t + 1}" if back else str(t + 1)
-            at = (p0[0] + 0.42 * (p1[0] - p0[0]), p0[1] + 0.42 * (p1[1] - p0[1]))  # apart from a way back
+            side = (lane[0] / 0.07 * 0.3, lane[1] / 0.07 * 0.3)  # beside the arrow, on its own lane's side
+            spots = [(p0[0] + f * (p1[0] - p0[0]) + s * side[0], p0[1] + f * (p1[1] - p0[1]) + s * side[1])
+                     for s in (0, 1, -1, 2, -2) for f in (0.42, 0.25, 0.58, 0.1, 0.75)]  # 0.42: apart
+            # from a way back; then along the arrow, then beside it
+            must = back or t == first[i] or t == last[i] or (t + 1) % 5 == 0
+            numbers.append((not must, t, i, label, spots, colour))
+    for optional, _t, _i, label, spots, colour in sorted(numbers, key=lambda x: x[:3]):  # the musts first
+        at = labels.place(label, 6.5, spots, must=not optional)
+        if at is not None:
             ax.text(*at, label, ha="center", va="center", fontsize=6.5, color=colour, fontweight="bold",
-                    zorder=9, bbox={"boxstyle": "round,pad=0.12", "facecolor": "white", "edgecolor": colour,
-                          "linewidth": 0.6})
-    for i in range(n):
-        for t0, t1, forever in _waits([p[i] for p in path], loop_start):
-            r, c = path[t0][i]
-            text = f"stays from t={t0}" if forever else f"wait t={t0}–{t1}"
-            ax.text(c + 0.5, r + 0.04 + 0.18 * (i % 4), text, ha="center", va="top", fontsize=6,
-                    color=robot_colour(i), fontweight="bold", zorder=14,
-                    bbox={"boxstyle": "round,pad=0.12", "facecolor": "white", "edgecolor": robot_colour(i),
-                          "linewidth": 0.6, "alpha": 0.95})
+                    zorder=9, bbox={"boxstyle": "round,pad=0.12", "facecolor": "white",
+                                    "edgecolor": colour, "linewidth": 0.6})
     handles = _map_handles(world_or_scenario, names)
     handles += [Line2D([], [], color="black", linewidth=1.6, linestyle=KIND_LINESTYLES[k],
                        label=_KIND_NAMES[k]) for k in KIND_LINESTYLES if k in used]
+    if labels.left_out:
+        note = f"numbers: arrival times\n({labels.left_out} left out where\npaths crowd)"
+        handles.append(Line2D([], [], linestyle="", label=note))
     handles += _draw_marks(ax, marks)
     steps_n = max(len(moves), 0)
     default = f"{name}: plan ({steps_n} step{'s' if steps_n != 1 else ''})"

@@ -123,6 +123,33 @@ def test_plan_colours_by_robot_styles_by_option_numbers_steps_shows_waits(tmp_pa
 
 
 @needs_mpl
+def test_big_grid_fits_a_screen_and_labels_never_overlap() -> None:
+    """Two robots crossing a 32 x 32 grid, down opposite sides, then home along neighbouring rows."""
+    w = GridWorld.from_scenario(load_scenario(EXAMPLES / "two_agents_32x32.toml"))
+    r1 = [[r, 0] for r in range(31)] + [[30, c] for c in range(1, 32)] + [[31, 31]] * 2  # to goal1
+    r2 = [[r, 31] for r in range(32)] + [[31, c] for c in range(30, -1, -1)] + [[31, 0]]  # to goal2
+    steps = [{"t": t, "positions": [a, b], "options": ["go_to(G1)", "go_to(G2)"]}
+             for t, (a, b) in enumerate(zip(r1, r2, strict=True))]
+    fig = plan_figure(w, steps, loop_start=len(steps) - 1)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()  # places the labels' boxes
+    renderer = canvas.get_renderer()
+    boxes = [t.get_bbox_patch().get_window_extent(renderer) if t.get_bbox_patch() else
+             t.get_window_extent(renderer) for t in fig.axes[0].texts]
+    for j, a in enumerate(boxes):
+        for b in boxes[j + 1:]:
+            overlap = min(a.x1, b.x1) - max(a.x0, b.x0), min(a.y1, b.y1) - max(a.y0, b.y0)
+            assert min(overlap) <= 1.0, "two labels of the plan picture overlap"  # 1 pixel of rounding
+    texts = _texts(fig)
+    assert {"1", "5", "10", "30", "35", "60", "62", "stays from t=62"} <= set(texts)  # first, every 5th, last
+    assert any("left out where" in t for t in texts)  # and the legend says some numbers are missing
+    width = fig.get_tightbbox(renderer).width * fig.dpi  # as saved (bbox_inches="tight")
+    assert width <= 1280, f"the plan picture is {width:.0f} px wide"
+
+
+@needs_mpl
 def test_loop_and_marks() -> None:
     w = GridWorld.from_scenario(load_scenario(EXAMPLES / "patrol.toml"))
     a, b = w.positions(w.start)[0], w.cells[w.move[w.start[0], 3]]
