@@ -234,6 +234,21 @@ def test_formula_page_steps_through_both_words(browser: Any, pages: dict[str, Pa
     buttons[1].click()
     assert _text(browser, "verdict").startswith("✗ rejected") and _step(browser) == 0
     assert buttons[1].get_attribute("aria-pressed") == "true"
+    assert _text(browser, "no-invariants").startswith("none")
+    # the automaton enlarged over the whole window: the keys still step the run, the pane says where
+    buttons[0].click()
+    pane = browser.find_element("id", "aut-pane")
+    pane.find_element("css selector", "button.zoom").click()
+    assert "zoomed" in pane.get_attribute("class")
+    svg = pane.find_element("css selector", ".svg svg").rect
+    assert svg["height"] > 0.6 * browser.execute_script("return window.innerHeight") or \
+        svg["width"] > 0.9 * browser.execute_script("return window.innerWidth")
+    browser.find_element("tag name", "body").send_keys("\ue014")  # arrow right
+    assert _step(browser) == 1
+    assert pane.find_element("css selector", ".zoom-status").text.startswith("t = 1 · letter ")
+    browser.find_element("tag name", "body").send_keys("\ue00c")  # Escape
+    assert "zoomed" not in pane.get_attribute("class")
+    assert not pane.find_element("css selector", ".zoom-status").is_displayed()
 
 
 def test_pages_fetch_nothing(browser: Any, pages: dict[str, Path]) -> None:

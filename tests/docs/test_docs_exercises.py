@@ -42,6 +42,9 @@ SAYS = [
     '**"t=2: agents r1 and r2 swap cells (0, 1) and (0, 2)"**',
     "**not certified**", "**still is**", '**"t=8: policy incomplete"**', "**differs from t=4 on**",
     "**prefix 12 + cycle 1**", "**violated**", "**certified on every path of the Markov chain**",
+    "**prefix 6 + cycle 1**", "**`Pmax = 0.972264`**", "**up through row 0**", "**`Pmax = 0.84913`**",
+    "**Neither policy is certified.**", "**t=1: the policy's memory is stuck**",
+    "**some run of the Markov chain (with slips; below) loops forever (t=0..0)**",
 ]
 
 
@@ -118,6 +121,20 @@ def test_exercise_commands_run_and_show_what_the_solutions_say(
     assert "certified: the policy satisfies G !obs on every path of the Markov chain" in \
         output("verify", "verify/cases/walled_slip_ok")
     assert (tmp_path / "runs" / "exercises" / "what_if.html").stat().st_size > 10_000
+    # 5. the ledge: the short plan walks it, the safest policy goes round, neither is certified
+    ledge = "ltlrl plan docs/exercises/ledge_slip.toml"
+    assert "cost: prefix 6 + cycle 1 = 7 steps" in outputs[f"{ledge} --nominal"]
+    assert all(f"(2,{c}) -> right" in outputs[f"{ledge} --nominal"] for c in range(6))  # along the ledge
+    safe = outputs[ledge]
+    assert "Pmax = 0.972264" in safe and "(2,0) -> up   ∅   slip risk 0.025" in safe
+    assert all(f"(0,{c}) ->" in safe for c in range(7)) and "10    1  (2,6) -> stay   {goal}" in safe
+    walled = outputs["ltlrl plan docs/exercises/ledge_slip_walled.toml"]
+    assert "Pmax = 0.84913 " in walled and 0.84913 < 0.975 ** 6 < 0.972264
+    assert "violated: some run of the Markov chain (with slips; below) loops forever (t=0..0)" in \
+        outputs["ltlrl verify runs/exercises/ledge_safe"]
+    assert "violated: t=1: the policy's memory is stuck: its automaton has no successor of state 0 on {obs}" \
+        in outputs["ltlrl verify runs/exercises/ledge_short"]
+    assert (tmp_path / "runs" / "exercises" / "ledge_short.html").stat().st_size > 10_000
 
 
 def test_the_elsewhere_recheck_is_the_same_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -120,7 +120,7 @@
       chips[i].setAttribute("aria-current", i === t ? "step" : "false");
     }
     var status = document.querySelectorAll(".zoom-status");
-    for (i = 0; i < status.length; i++) { status[i].textContent = "t = " + step.t + "   letter " + step.letter; }
+    for (i = 0; i < status.length; i++) { status[i].textContent = "t = " + step.t + " · letter " + step.letter; }
     document.body.setAttribute("data-step", String(t));
   }
 
