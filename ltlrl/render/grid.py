@@ -295,13 +295,14 @@ def _draw_marks(ax: Axes, marks: Sequence[CellMark]) -> list[Any]:
     for k, m in enumerate(marks):
         r, c = m.cell
         ring = Rectangle((c + 0.04, r + 0.04), 0.92, 0.92, facecolor="none", edgecolor=m.colour,
-                         linewidth=2.5, zorder=14)
+                         linewidth=2.5, zorder=8)  # over the paths (7), under their numbers (9)
         ring.set_gid(f"mark-{k}")
         ax.add_patch(ring)
         ax.text(c + 0.82, r + 0.2, m.symbol, ha="center", va="center", fontsize=13, color=m.colour,
                 fontweight="bold", zorder=15)
-        if m.note:  # beside the symbol, on the cell's top line (the bottom line names the region)
-            ax.text(c + 0.68, r + 0.2, m.note, ha="right", va="center", fontsize=7, color=m.colour,
+        if m.note:  # beside the symbol, on the cell's top line (clear of the region's name at the bottom
+            # and of a robot's disc in the middle)
+            ax.text(c + 0.68, r + 0.14, m.note, ha="right", va="center", fontsize=7, color=m.colour,
                     fontweight="bold", zorder=15, bbox={"boxstyle": "round,pad=0.1", "facecolor": "white",
                                                        "edgecolor": "none", "alpha": 0.85})
         if m.legend and m.legend not in handles:
@@ -438,7 +439,7 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
     for cell in starts:
         labels.block_disc(cell)
     for m in marks:  # the ✗ and its note, on the cell's top line (_draw_marks)
-        labels.block(f"{m.note} {m.symbol}", 10, m.cell[1] + 0.55, m.cell[0] + 0.2)
+        labels.block(f"{m.note} {m.symbol}", 10, m.cell[1] + 0.55, m.cell[0] + 0.17)
     wait_notes = []  # placed first: they are fewer and say more
     for i in range(n):
         for t0, t1, forever in _waits([p[i] for p in path], loop_start):

@@ -392,8 +392,9 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
 <div class="stage{' no-grid' if grid_svg is None else ''}">
 {grid}
 <div class="side">
-<section class="pane" id="aut-pane"><h2>the automaton of φ: the current state, the edge just taken{_ZOOM}</h2>
+<section class="pane" id="aut-pane"><h2>automaton of φ: current state, edge just taken{_ZOOM}</h2>
 <div class="svg">{aut_svg}</div></section>
+<div id="failure" role="alert" hidden></div>
 <section id="status" aria-live="polite">
 <div><span class="label">time step</span><span id="time"></span><br><span id="loopnote"></span></div>
 <div><span class="label">letter just read</span><span id="letter"></span></div>
@@ -402,7 +403,6 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
 {no_invariants}</div>
 {robots}
 </section>
-<div id="failure" role="alert" hidden></div>
 </div>
 </div>
 <nav id="controls" aria-label="step through the run">
