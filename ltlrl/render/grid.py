@@ -6,10 +6,11 @@ the robots (numbered discs in their colours) at their start cells, the task unde
 legend. A plan (:func:`plan_figure`) adds each robot's path in the robot's colour, the kind of option
 that made a step as the line style (``go_to`` solid, primitive actions dashed, ``avoid_obstacle``
 dotted), the arrival time of every step, the waits (``wait t=0–4``), the loop of a lasso (``↻``) and
-marks on cells (:class:`CellMark`: the ✗ of a counterexample at the cell and time where it fails). Plan
-labels never overlap (each takes the first free spot along its arrow; where paths crowd some step numbers
-are left out, and the legend says so), and big grids are drawn with smaller cells so that a picture is
-at most :data:`MAX_PICTURE_WIDTH_IN` inches (1240 pixels) wide: it fits a screen or a projector.
+marks on cells (:class:`CellMark`: the ✗ of a counterexample at the cell and time where it fails, the ↻
+where a violating loop starts). Plan labels never overlap (each takes the first free spot along its
+arrow; where paths crowd some step numbers are left out, and the legend says so), and big grids are
+drawn with smaller cells so that a picture is at most :data:`MAX_PICTURE_WIDTH_IN` inches (1240 pixels)
+wide: it fits a screen or a projector.
 
 The SVG elements carry ids the step-through page (:mod:`ltlrl.render.page`) moves and highlights:
 ``cell-R-C`` (every cell), ``robot-I`` and ``robot-I-label`` (robot ``I``'s disc and number),
@@ -342,8 +343,9 @@ class _Labels:
     """Where the plan's small labels go: the first free spot among the candidates, so that none overlaps.
 
     Sizes are estimated from the font size and the cell size (data units are cells; the estimate errs on
-    the large side). A label that finds no free spot is left out and counted, unless ``must``: then it
-    goes to its first spot. Boxes are kept in buckets by cell, so a long run is placed in linear time.
+    the large side). A label that finds no free spot is left out and counted, unless ``must`` (the wait
+    notes): then it goes to its first spot. Boxes are kept in buckets by cell, so a long run is placed in
+    linear time.
     """
 
     def __init__(self, cell_in: float, width: int, height: int) -> None:
@@ -363,8 +365,10 @@ class _Labels:
                 for cy in range(int(box[1] // 1), int(box[3] // 1) + 1)]
 
     def _free(self, box: tuple[float, float, float, float]) -> bool:
-        return all(box[2] <= b[0] or b[2] <= box[0] or box[3] <= b[1] or b[3] <= box[1]
-                   for cell in self._cells(box) for b in self.buckets.get(cell, ()))
+        gap = 2.0 / 72 / self.cell_in  # 2 points between labels: "4" and "20" must not read "420"
+        x0, y0, x1, y1 = box[0] - gap, box[1] - gap, box[2] + gap, box[3] + gap
+        return all(x1 <= b[0] or b[2] <= x0 or y1 <= b[1] or b[3] <= y0
+                   for cell in self._cells((x0, y0, x1, y1)) for b in self.buckets.get(cell, ()))
 
     def block(self, text: str, fontsize: float, x: float, y: float) -> None:
         """Keep the labels off a text drawn elsewhere, centred at ``(x, y)``."""
@@ -407,8 +411,8 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
     the step from the last state back to ``steps[loop_start]`` is drawn too and marked ``↻``.
 
     Labels never overlap: each goes to the first free spot along its arrow (or beside it); where the
-    paths are too dense, some step numbers are left out — never the first, the last, the ↻ one or every
-    fifth — and the legend says how many.
+    paths are too dense, some step numbers are left out, and the legend says how many. A robot's first
+    and last step, every fifth and the ``↻`` one are placed first, so they are the last to go.
     """
     from matplotlib.lines import Line2D
     from matplotlib.patches import FancyArrowPatch
@@ -455,7 +459,7 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
     numbers: list[tuple[bool, int, int, str, list[tuple[float, float]], str]] = []
     after = [*range(1, len(steps)), loop_start]  # the step each move arrives at
     ends = [[t for t in moves if path[t][i] != path[after[t]][i]] for i in range(n)]  # type: ignore[index]
-    first = [e[0] if e else -1 for e in ends]  # each robot's first and last move are always numbered
+    first = [e[0] if e else -1 for e in ends]  # each robot's first and last move: numbered first
     last = [e[-1] if e else -1 for e in ends]
     for t in moves:
         a = path[t]
@@ -481,13 +485,14 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
                                          linewidth=0, shrinkA=0, shrinkB=3, zorder=7))
             label = f"↻{t + 1}" if back else str(t + 1)
             side = (lane[0] / 0.07 * 0.3, lane[1] / 0.07 * 0.3)  # beside the arrow, on its own lane's side
+            key = back or t == first[i] or t == last[i] or (t + 1) % 5 == 0
             spots = [(p0[0] + f * (p1[0] - p0[0]) + s * side[0], p0[1] + f * (p1[1] - p0[1]) + s * side[1])
-                     for s in (0, 1, -1, 2, -2) for f in (0.42, 0.25, 0.58, 0.1, 0.75)]  # 0.42: apart
-            # from a way back; then along the arrow, then beside it
-            must = back or t == first[i] or t == last[i] or (t + 1) % 5 == 0
-            numbers.append((not must, t, i, label, spots, colour))
-    for optional, _t, _i, label, spots, colour in sorted(numbers, key=lambda x: x[:3]):  # the musts first
-        at = labels.place(label, 6.5, spots, must=not optional)
+                     for s in ((0, 1, -1, 2, -2, 3, -3) if key else (0, 1, -1, 2, -2))
+                     for f in (0.42, 0.25, 0.58, 0.1, 0.75)]  # 0.42: apart from a way back; then along
+            # the arrow, then beside it
+            numbers.append((not key, t, i, label, spots, colour))
+    for _other, _t, _i, label, spots, colour in sorted(numbers, key=lambda x: x[:3]):  # key numbers first
+        at = labels.place(label, 6.5, spots)
         if at is not None:
             ax.text(*at, label, ha="center", va="center", fontsize=6.5, color=colour, fontweight="bold",
                     zorder=9, bbox={"boxstyle": "round,pad=0.12", "facecolor": "white",

@@ -53,11 +53,19 @@ def run_marks(cert: Certificate) -> list[CellMark]:
 
     For an invariant, the cells of the robots that make a forbidden proposition true (the obstacle
     entered; both cells of a collision or a swap); for a policy that cannot go on, every robot's cell at
-    the step where it stops. None for a certified run or a task violation (there the loop is what is
-    wrong, not one step).
+    the step where it stops. For a task violation the loop is what is wrong, not one step: a ``↻`` at the
+    robots' cells where the violating loop starts (``t=k…``). None for a certified run.
     """
     cex = cert.counterexample
-    if cert.certified or cex is None or cex.at is None or cert.induced_system is None:
+    if cert.certified or cex is None or cert.induced_system is None:
+        return []
+    if cex.kind == "task" and cex.cycle:
+        world = cert.induced_system.world
+        start = cex.steps[len(cex.prefix)]
+        cells = sorted(set(world.cells_of(start.positions)))
+        return [CellMark(world.cells[c], symbol="↻", note=f"t={start.t}…",
+                         legend="↻ the loop that repeats forever\n(and violates the task)") for c in cells]
+    if cex.at is None:
         return []
     world = cert.induced_system.world
     steps = cex.steps

@@ -78,7 +78,11 @@ def test_failures_are_marked_on_the_grid(case: str) -> None:
         assert len(marks) == 2  # both cells of the swap
     assert run_title(cert).startswith(f"violated — t={cex.at}")
     assert run_marks(verify_run(CASES / "tiny_ok")) == []
-    assert run_marks(verify_run(CASES / "tiny_loops_before_goal")) == []  # a loop, not a step
+    loop = verify_run(CASES / "tiny_loops_before_goal")  # a loop is wrong, not a step: ↻ where it starts
+    assert loop.counterexample is not None and loop.counterexample.kind == "task"
+    start = loop.counterexample.steps[len(loop.counterexample.prefix)]
+    assert [(m.cell, m.symbol, m.note) for m in run_marks(loop)] == \
+        [(tuple(start.positions[0]), "↻", f"t={start.t}…")]
 
 
 def test_product_with_not_phi_is_titled_so_and_has_no_levels() -> None:

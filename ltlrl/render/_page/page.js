@@ -100,7 +100,8 @@
       }
       moveRobots(step);
       var marks = document.querySelectorAll('#grid-pane g[id^="mark-"]');
-      for (i = 0; i < marks.length; i++) { marks[i].classList.toggle("active", run.bad === t); }
+      var looping = run.bad_loop && run.run_loop !== null && t >= run.run_loop;  // the violating loop: ↻
+      for (i = 0; i < marks.length; i++) { marks[i].classList.toggle("active", run.bad === t || looping); }
     }
     var inv = $("invariants").children;
     for (i = 0; i < inv.length; i++) {
