@@ -206,7 +206,10 @@ def _stays(prod: SlipProduct) -> np.ndarray:
     stay = acts.index(ACTIONS.index("stay")) if ACTIONS.index("stay") in acts else -1
     a_count, n = len(acts), prod.world.n_agents
     moves = np.arange(a_count ** n)
-    return sum(((moves // a_count ** i) % a_count == stay).astype(np.int64) for i in range(n))
+    counts = np.zeros(moves.shape, dtype=np.int64)
+    for i in range(n):
+        counts += (moves // a_count ** i) % a_count == stay
+    return counts
 
 
 def _batches(nodes: np.ndarray) -> list[np.ndarray]:

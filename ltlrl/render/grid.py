@@ -173,8 +173,8 @@ def _draw_grid(ax: Axes, world_or_scenario: GridWorld | Scenario, starts: Sequen
             if (r, c) in grid.obstacles:
                 kw = {"hatch": "xx", "edgecolor": _OBSTACLE_EDGE}
                 face = _OBSTACLE_FACE
-            rect = Rectangle((c, r), 1, 1, facecolor=face, linewidth=0.6, zorder=1,
-                             **({"edgecolor": "#c8c8c8"} | kw))
+            style: dict[str, Any] = {"edgecolor": "#c8c8c8", **kw}
+            rect = Rectangle((c, r), 1, 1, facecolor=face, linewidth=0.6, zorder=1, **style)
             rect.set_gid(f"cell-{r}-{c}")
             ax.add_patch(rect)
     for (r, c), text in texts.items():
