@@ -12,6 +12,11 @@ Code that saves results asks :func:`count` whether an interrupt arrived (also on
 the command line turns any recorded interrupt into exit code 130. Without :func:`install` (ltlrl used as
 a library), :func:`deferred` installs the handler for the duration of its block and delivers a held
 interrupt as ``KeyboardInterrupt`` when the block ends.
+
+A SIGINT that the parent process *ignores* stays ignored: a job started with ``&`` from a non-interactive
+shell, under ``nohup`` or by a supervisor that wants it immune to the terminal's Ctrl-C. ltlrl then never
+installs its handler, so such a run cannot be interrupted by SIGINT (as the shell intended), only stopped
+by SIGTERM or SIGKILL.
 """
 
 from __future__ import annotations
@@ -55,7 +60,7 @@ def install(*, hold: bool = False) -> bool:
     ``hold=True`` starts in a deferred state (used while the command line starts up: an interrupt then
     is only recorded, and the command exits 130 as soon as it can look); :func:`release` ends it.
     """
-    if not _main_thread():
+    if not _main_thread() or _ignored():
         return False
     if not _STATE.installed:
         signal.signal(signal.SIGINT, _handler)
@@ -65,6 +70,11 @@ def install(*, hold: bool = False) -> bool:
             _STATE.held = True
             _STATE.defer += 1
     return True
+
+
+def _ignored() -> bool:
+    """SIGINT is ignored (``SIG_IGN`` inherited from the parent, e.g. ``cmd &`` in a script, ``nohup``)."""
+    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN
 
 
 def running_as_the_command() -> bool:

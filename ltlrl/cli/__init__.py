@@ -158,8 +158,14 @@ def _setup_logging() -> logging.Handler:
 def _internal_error(prog: str, exc: BaseException, debug: bool) -> int:
     from ltlrl import __version__
 
-    _traceback(exc, debug)
-    what = f"{type(exc).__name__}: {exc}".strip().rstrip(":")
+    with contextlib.suppress(Exception):  # a broken exception must not break the report of it
+        _traceback(exc, debug)
+    try:
+        text = str(exc)
+    except Exception:  # the exception's own __str__ failed
+        text = "<its message could not be printed>"
+    what = " ⏎ ".join(part.strip() for part in f"{type(exc).__name__}: {text}".splitlines() if part.strip())
+    what = what.rstrip(":")  # one line, whatever the message holds
     if len(what) > 300:
         what = what[:300] + "…"
     hint = "" if debug else "; run again with --debug (or LTLRL_DEBUG=1) for the traceback"

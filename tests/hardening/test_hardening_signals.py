@@ -9,6 +9,7 @@ the planner); ``bench/hardening_bench.py --trials 120`` runs the long seeded ver
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -142,3 +143,24 @@ def test_two_writers_never_replace_each_other(tmp_path: Path) -> None:
     seeds = {json.loads((d / "run.json").read_text())["seed"] for d in tmp_path.iterdir() if d.is_dir()}
     assert len(seeds) == len([d for d in tmp_path.iterdir() if d.is_dir()])  # no run replaced another
     assert leftovers(tmp_path) == []
+
+
+def test_an_ignored_sigint_stays_ignored(tmp_path: Path) -> None:
+    """A job whose parent ignores SIGINT (``cmd &`` in a script, ``nohup``, ``trap '' INT``) is immune to
+    Ctrl-C by design: ltlrl must not install its handler over ``SIG_IGN`` and so make it interruptible."""
+    out = tmp_path / "run"
+    script = 'trap "" INT; exec "$@"'
+    proc = subprocess.Popen(["sh", "-c", script, "sh", *_cmd(out, "--no-plots")], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, env=_env())
+    sent = 0
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+        with contextlib.suppress(ProcessLookupError):
+            proc.send_signal(signal.SIGINT)
+            sent += 1
+    _, err = proc.communicate(timeout=120)
+    assert sent >= 3  # the signals landed during the run (start-up, learning, saving)
+    assert proc.returncode == 0, err
+    assert "interrupted" not in err and "Traceback" not in err, err
+    assert json.loads((out / "run.json").read_text())["interrupted"] is False
