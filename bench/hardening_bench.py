@@ -5,8 +5,10 @@ Usage: ``python bench/hardening_bench.py [--trials N] [--seed S] [--cases PATTER
 1. Every case of the bad-input corpus (tests/hardening/corpus.py) runs as its own ``python -m ltlrl``
    process; ``os.wait4`` gives that process's peak memory (``ru_maxrss``) and CPU time (user + system),
    interpreter start and imports included. Cases needing a read-only or a full file system mount a small
-   tmpfs (root only; skipped otherwise). The table reports the largest and the median of each, the cases
-   above 1 GB or 2 CPU s (there should be none), and the exit codes seen.
+   tmpfs (root only; skipped otherwise). Each refused case (exit 2) is classified: it passes when its
+   peak memory stays below 1 GB and its CPU and wall time below 2 s (issue 13's "Must show"). The tables
+   give, per class of the issue, the cases, how many pass, the median and largest cost, then every case
+   with its verdict; the script exits 1 when a refusal fails or a case gives an unexpected exit code.
 2. ``--trials N`` seeded trials of ``ltlrl learn`` on examples/reach_avoid_3x3.toml (a fresh ``--out`` or
    ``--force`` over a complete run), each sent ``kill -9`` or one to three Ctrl-Cs at a uniformly drawn
    moment of the run; afterwards the run directory must be absent, the previous run, or a complete new
@@ -41,11 +43,20 @@ SCENARIO = ROOT / "examples" / "reach_avoid_3x3.toml"
 ENV = {**os.environ, "MPLBACKEND": "Agg", "PYTHONWARNINGS": "ignore"}
 
 
+_MAX_ARG = 100_000  # Linux refuses a single argument above 128 KiB
+_FROM_FILE = "import json, sys; from ltlrl.cli import main; sys.exit(main(json.load(open(sys.argv[1]))))"
+
+
 def _measure(argv: list[str], cwd: Path) -> tuple[int, float, float, float]:
     """Run ``python -m ltlrl ARGV``; return (exit code, peak MiB, CPU s, wall s) of that process."""
+    cmd = [sys.executable, "-m", "ltlrl", *argv]
+    sizes = [len(a.encode()) for a in argv]
+    if max(sizes) > _MAX_ARG or sum(sizes) > 8 * _MAX_ARG or any("\0" in a for a in argv):
+        # beyond what the kernel passes to a program (E2BIG, a NUL byte): a fresh process calls main()
+        (cwd / "argv.json").write_text(json.dumps(argv), encoding="utf-8")
+        cmd = [sys.executable, "-c", _FROM_FILE, str(cwd / "argv.json")]
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "ltlrl", *argv], cwd=cwd, env=ENV,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, cwd=cwd, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
@@ -80,9 +91,23 @@ def refusals(pattern: str) -> tuple[list[dict[str, Any]], list[str]]:
                 for mnt in (ro, full):
                     if mnt is not None:
                         umount(mnt)
-        rows.append({"case": case.id, "expected": case.code, "code": code, "mib": mib, "cpu": cpu,
-                     "wall": wall})
+        rows.append({"case": case.id, "group": case.group, "expected": case.code, "code": code, "mib": mib,
+                     "cpu": cpu, "wall": wall})
     return rows, skipped
+
+
+MEMORY_LIMIT_MIB = 1024  # issue 13, "Must show": every refused case below 1 GB of peak memory ...
+TIME_LIMIT_S = 2.0  # ... and below 2 s
+
+
+def verdict(row: dict[str, Any]) -> str:
+    """``pass`` / ``OVER: ...`` for a refused case (exit 2), ``not refused`` for the others."""
+    if row["code"] != 2:
+        return "not refused" if row["expected"] != 2 else f"WRONG EXIT {row['code']}"
+    over = [f"{row['mib']:.0f} MiB"] if row["mib"] >= MEMORY_LIMIT_MIB else []
+    over += [f"{row['cpu']:.2f} CPU s"] if row["cpu"] >= TIME_LIMIT_S else []
+    over += [f"{row['wall']:.2f} wall s"] if row["wall"] >= TIME_LIMIT_S else []
+    return "pass" if not over else "OVER: " + ", ".join(over)
 
 
 def _run_state(out: Path) -> str:
@@ -167,25 +192,42 @@ def main(argv: list[str] | None = None) -> int:
     rows, skipped = refusals(args.cases)
     refused = [r for r in rows if r["code"] == 2]
     wrong = [r for r in rows if r["code"] != r["expected"]]
+    for r in rows:
+        r["verdict"] = verdict(r)
     print(f"Every case of the bad-input corpus in its own process (`python bench/hardening_bench.py`; "
           f"load average {load} on {os.cpu_count()} cores). Peak memory is the process's `ru_maxrss`; CPU "
-          f"is user + system time, interpreter start-up and imports included.\n")
-    print("| | cases | peak memory, median | peak memory, max | CPU s, median | CPU s, max | wall s, max |")
+          f"is user + system time, wall the time to exit; both include the interpreter's start and the "
+          f"imports. A refusal *passes* when it stays below {MEMORY_LIMIT_MIB // 1024} GB of peak memory and "
+          f"{TIME_LIMIT_S:.0f} s of CPU and of wall time (issue 13, \"Must show\").\n")
+    print("| class | cases | refused (exit 2) | pass | peak memory, median / max | CPU s, median / max | "
+          "wall s, max |")
     print("|---|---:|---:|---:|---:|---:|---:|")
-    for label, group in (("refused (exit 2)", refused), ("all", rows)):
-        if group:
-            mib = [r["mib"] for r in group]
-            cpu = [r["cpu"] for r in group]
-            print(f"| {label} | {len(group)} | {statistics.median(mib):.0f} MiB | {max(mib):.0f} MiB | "
-                  f"{statistics.median(cpu):.2f} | {max(cpu):.2f} | {max(r['wall'] for r in group):.2f} |")
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(r["group"], []).append(r)
+    for label, group in [*groups.items(), ("**all**", rows)]:
+        ref = [r for r in group if r["code"] == 2]
+        mib = [r["mib"] for r in group]
+        cpu = [r["cpu"] for r in group]
+        passed = sum(r["verdict"] == "pass" for r in ref)
+        print(f"| {label} | {len(group)} | {len(ref)} | {passed} / {len(ref)} | "
+              f"{statistics.median(mib):.0f} / {max(mib):.0f} MiB | "
+              f"{statistics.median(cpu):.2f} / {max(cpu):.2f} | {max(r['wall'] for r in group):.2f} |")
     top = sorted(refused, key=lambda r: -r["cpu"])[:5]
     print("\nThe costliest refusals: " + "; ".join(f"`{r['case']}` {r['cpu']:.2f} CPU s, {r['mib']:.0f} MiB"
                                                   for r in top) + ".")
-    over = [r["case"] for r in refused if r["mib"] > 1024 or r["cpu"] > 2.0]
-    print(f"Refusals above 1 GB or 2 CPU s: {', '.join(over) or 'none'}." +
+    over = [r["case"] for r in refused if r["verdict"] != "pass"]
+    print(f"Refusals at or above 1 GB or 2 s: {', '.join(over) or 'none'}." +
           (f" Skipped (no tmpfs): {', '.join(skipped)}." if skipped else ""))
     if wrong:
         print("Unexpected exit codes: " + ", ".join(f"{r['case']} {r['code']}" for r in wrong) + ".")
+    print("\n<details><summary>Every case</summary>\n")
+    print("| case | class | exit (expected) | peak MiB | CPU s | wall s | verdict |")
+    print("|---|---|---:|---:|---:|---:|---|")
+    for r in rows:
+        print(f"| `{r['case']}` | {r['group']} | {r['code']} ({r['expected']}) | {r['mib']:.0f} | "
+              f"{r['cpu']:.2f} | {r['wall']:.2f} | {r['verdict']} |")
+    print("\n</details>")
     status = 1 if over or wrong else 0
     if args.trials > 0:
         t0 = time.perf_counter()

@@ -15,7 +15,7 @@ import os
 import shutil
 import subprocess
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -51,6 +51,7 @@ class Case:
     setup: Callable[[Env], None] | None = None
     absent: tuple[str, ...] = ()  # names under env.tmp (or env.ro/env.full) that must not exist after
     needs: str = ""  # "ro" or "full": the case needs that file system
+    group: str = ""  # the class of issue 13 the case belongs to (set from the corpus's headings)
 
 
 def scenario(**changes: str) -> str:
@@ -162,8 +163,8 @@ DEEP_NOT = "! " * 5000 + "goal"
 U_CHAIN = " U ".join(["goal"] * 5001)
 AND_CHAIN = " & ".join(["goal"] * 5001)
 
-CASES: list[Case] = [
-    # -- 1. deep or long formulas, in every command that reads one ---------------------------------------
+_CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 it tests
+    "1. deep or long formulas",  # 1. deep or long formulas, in every command that reads one
     Case("translate-deep-X", tr(DEEP_X), needles=("formula nesting depth 5000 exceeds the limit 1000",)),
     Case("translate-deep-not", tr(DEEP_NOT), needles=("formula nesting depth 5000 exceeds the limit 1000",)),
     Case("translate-U-chain", tr(U_CHAIN), needles=("nesting depth 5000 exceeds the limit 1000",)),
@@ -216,7 +217,7 @@ CASES: list[Case] = [
         needles=("does not define", "characters)"),
         absent=("run",),
     ),
-    # -- TOML nesting ------------------------------------------------------------------------------------
+    "1. deep TOML",  # TOML nesting
     Case(
         "render-toml-arrays-2000",
         on("render", "nest.toml"),
@@ -242,7 +243,7 @@ CASES: list[Case] = [
         files={"str.toml": TINY_TOML.replace('name = "tiny"', 'name = "' + "[" * 100 + '"')},
         code=0,
     ),
-    # -- 3. numbers that pass the type check but cannot work ----------------------------------------------
+    "3. numbers that cannot work",  # 3. numbers that pass the type check but cannot work
     Case(
         "learn-replay-1e12",
         learn_out("s.toml", "{tmp}/run"),
@@ -405,7 +406,7 @@ CASES: list[Case] = [
         needles=("argument --seeds",),
         absent=("b",),
     ),
-    # -- 4. huge worlds: refused up front ----------------------------------------------------------------
+    "4. huge worlds",  # 4. huge worlds: refused up front
     Case(
         "render-map-too-many-cells",
         on("render", "big.toml"),
@@ -455,7 +456,7 @@ CASES: list[Case] = [
         needles=("too many to draw",),
         absent=("m.png",),
     ),
-    # -- 2. output paths ---------------------------------------------------------------------------------
+    "2. output paths",  # 2. output paths
     Case(
         "translate-o-parent-is-file",
         outp(["translate", "F a", "-o", "{tmp}/f.txt/x.svg"]),
@@ -698,7 +699,7 @@ CASES: list[Case] = [
         files={"s.toml": "", "f.txt": "x"},
         needles=("argument --out", "a file of that name exists"),
     ),
-    # -- 8. weak messages: the path itself ----------------------------------------------------------------
+    "8. input paths and encodings",  # 8. weak messages: the path itself
     Case(
         "render-scenario-is-dir",
         on("render", "d.toml"),
@@ -796,7 +797,7 @@ CASES: list[Case] = [
         setup=_mkdir("run"),
         needles=("lacks scenario.toml and policy.json",),
     ),
-    # -- 1/3/8 policy files ------------------------------------------------------------------------------
+    "1/3/8. policy files",  # 1/3/8 policy files
     Case(
         "verify-policy-nested-100000",
         verify_policy("p.json"),
@@ -905,7 +906,7 @@ CASES: list[Case] = [
         files={"p.json": b"\xef\xbb\xbf" + json.dumps(TINY_POLICY).encode()},
         code=0,
     ),
-    # -- 8. the command line itself ----------------------------------------------------------------------
+    "8. the command line",  # 8. the command line itself
     Case(
         "top-unknown-command",
         lambda e: ["lern", SC3],
@@ -941,6 +942,19 @@ CASES: list[Case] = [
         needles=("give either RUN_DIR or --scenario and --policy",),
     ),
 ]
+
+
+def _grouped(items: list[Case | str]) -> list[Case]:
+    group, cases = "", []
+    for item in items:
+        if isinstance(item, str):
+            group = item
+        else:
+            cases.append(replace(item, group=group))
+    return cases
+
+
+CASES: list[Case] = _grouped(_CASES)
 
 
 def mount_tmpfs(where: Path, options: str) -> bool:
