@@ -193,8 +193,53 @@ def check_output_file(path: str | os.PathLike[str]) -> Path:
         st = _stat(target)
         if st is not None and stat.S_ISDIR(st.st_mode):
             raise _output_error("write", target, "it is a directory (give a file name)")
-    _check_parent_writable(target, "write")
+        if _direct(target, st):  # /dev/null, /dev/stdout, a FIFO: written into, not replaced
+            if not os.access(target, os.W_OK):
+                raise _output_error("write", target, "permission denied")
+            return target
+    _check_parent_writable(_final(target), "write")
     return target
+
+
+def _direct(target: Path, st: os.stat_result | None) -> bool:
+    """Whether ``target`` is written straight into instead of replaced by a rename: an existing file that is
+    not a regular file (a device such as /dev/null, a FIFO, a socket), or anything under /dev or /proc
+    (``/dev/stdout`` is the terminal, a pipe or the file the shell redirected it to: renaming over it would
+    replace the link itself, and as root even a device node)."""
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        return True
+    return str(target.absolute()).startswith(("/dev/", "/proc/"))
+
+
+_OWN_FD = re.compile(r"/(?:dev/fd|proc/self/fd)/(\d+)")
+
+
+def _write_direct(target: Path, data: bytes) -> None:
+    """Write into a device or FIFO; ``/dev/stdout``-like names use the process's own descriptor, after
+    what was printed, so the output lands where the shell sent stdout (a pipe, a redirected file)."""
+    name = str(target.absolute())
+    fd = {"/dev/stdout": 1, "/dev/stderr": 2}.get(name)
+    m = _OWN_FD.fullmatch(name)
+    if m is not None:
+        fd = int(m.group(1))
+    if fd is None:
+        with open(target, "wb") as fh:  # no temporary sibling next to a device; not atomic, by nature
+            fh.write(data)
+        return
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _final(target: Path) -> Path:
+    """The file a symlink ``target`` points to (a write replaces that file and keeps the link), else
+    ``target``."""
+    if not os.path.islink(target):
+        return target
+    return Path(os.path.realpath(target))
 
 
 def _is_dir(target: Path) -> bool:
@@ -289,19 +334,25 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` via a temporary sibling and a rename (creating missing parent folders).
 
     A crash, an interrupt or a full disk leaves either the old file or the new one, never a half-written
-    file; the temporary file is removed on failure.
+    file; the temporary file is removed on failure. A symlink stays a symlink (the file it points to is
+    replaced); a device, FIFO or anything under /dev and /proc (``/dev/null``, ``/dev/stdout``) is written
+    into directly, never replaced.
 
     Raises
     ------
     OutputError
         Naming the path and the reason (read-only, no space, it is a directory, a parent is a file, ...).
     """
-    target = Path(path)
+    given = Path(path)
     tmp: Path | None = None
-    with output_errors(target):
-        st = _stat(target)
+    with output_errors(given):
+        st = _stat(given)
         if st is not None and stat.S_ISDIR(st.st_mode):
-            raise _output_error("write", target, "it is a directory (give a file name)")
+            raise _output_error("write", given, "it is a directory (give a file name)")
+        if _direct(given, st):
+            _write_direct(given, data)
+            return
+        target = _final(given)  # through a symlink: its file is replaced, the link stays
         target.parent.mkdir(parents=True, exist_ok=True)
         clean_stale_temps(target)
         tmp = _temp_path(target, suffix=".tmp")

@@ -123,6 +123,24 @@ def _unknown_arguments(sub: argparse.ArgumentParser, extras: Sequence[str]) -> s
     return f"unrecognized argument{'s' if len(extras) > 1 else ''}: {' '.join(extras)}{hint}"
 
 
+def _unknown_flags(parser: argparse.ArgumentParser, tokens: Sequence[str]) -> list[str]:
+    """The tokens that look like options of ``parser`` but are none (nor an abbreviation of one)."""
+    known = parser._option_string_actions
+    unknown = []
+    for tok in tokens:
+        if tok == "--":
+            break
+        if not tok.startswith("-") or tok == "-" or parser._negative_number_matcher.match(tok):
+            continue
+        name = tok.split("=", 1)[0]
+        if name in known or (not name.startswith("--") and name[:2] in known):  # -oFILE
+            continue
+        if name.startswith("--") and any(o.startswith(name) for o in known if o.startswith("--")):
+            continue  # an abbreviation (argparse decides whether it is ambiguous)
+        unknown.append(tok)
+    return unknown
+
+
 def _parse(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
     """Parse; usage errors go to the subcommand's parser, with a "did you mean" (SystemExit 2)."""
     subs = _subparsers(parser)
@@ -132,6 +150,14 @@ def _parse(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespa
         print(f"ltlrl: error: unknown command {cmd!r}{did_you_mean(cmd, subs)}; the commands are "
               f"{', '.join(subs)}", file=sys.stderr)
         raise SystemExit(EXIT_BAD_INPUT)
+    # an unknown flag is named first, also when required arguments are missing too (argparse would
+    # complain about those and never mention the typo)
+    at = argv.index(cmd) if cmd is not None else len(argv)
+    for owner, tokens in ((parser, argv[:at]), (subs.get(cmd or ""), argv[at + 1 :])):
+        if owner is not None and not {"-h", "--help"} & set(tokens):
+            unknown = _unknown_flags(owner, tokens)
+            if unknown:
+                owner.error(_unknown_arguments(owner, unknown))
     args, extras = parser.parse_known_args(argv)
     if extras:
         sub = subs.get(getattr(args, "command", None) or "")

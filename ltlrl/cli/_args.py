@@ -89,6 +89,9 @@ def probability(text: str) -> float:
     return value
 
 
+#: The largest memory size accepted (1 EiB): more is a typo, and ``int(inf)`` would overflow.
+MAX_MEMORY = 2**60
+
 _UNITS = {"": 1, "b": 1, "k": 2**10, "kb": 2**10, "kib": 2**10, "m": 2**20, "mb": 2**20, "mib": 2**20,
           "g": 2**30, "gb": 2**30, "gib": 2**30, "t": 2**40, "tb": 2**40, "tib": 2**40}
 
@@ -109,10 +112,12 @@ def memory_size(text: str) -> int:
 
     m = re.fullmatch(r"\s*(\d+(?:\.\d*)?)\s*([a-zA-Z]*)\s*", text)
     unit = _UNITS.get(m.group(2).lower()) if m else None
-    if m is None or unit is None or float(m.group(1)) * unit < 1:
-        raise argparse.ArgumentTypeError(f"expected a memory size such as 4G, 512M or 1.5GiB, "
+    size = float(m.group(1)) * unit if m is not None and unit is not None else 0.0  # inf for 10^400
+    if not 1 <= size <= MAX_MEMORY:
+        limit = " of at most 1 EiB" if size > MAX_MEMORY else ""
+        raise argparse.ArgumentTypeError(f"expected a memory size{limit} such as 4G, 512M or 1.5GiB, "
                                          f"got {text[:40]!r}")
-    return int(float(m.group(1)) * unit)
+    return int(size)
 
 
 def default_max_memory() -> int:

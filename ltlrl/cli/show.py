@@ -88,7 +88,8 @@ def _certificate(args: argparse.Namespace) -> Any:
         raise LtlrlError("missing what to show: give a RUN_DIR, a SCENARIO.toml, --scenario and --policy, "
                          "or --formula F")
     source = Path(args.source)
-    if source.is_file() and source.suffix == ".toml":
+    if source.suffix == ".toml" and not source.is_dir():  # also a missing file, a FIFO, a symlink loop:
+        # the scenario reader says which
         from ltlrl.plan import plan
 
         scenario = load_scenario(source)

@@ -714,6 +714,26 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
     ),
     Case("render-scenario-missing", on("render", "none.toml"), needles=("none.toml", "no such file")),
     Case(
+        "show-scenario-loop",
+        lambda e: ["show", str(e / "l.toml"), "-o", str(e / "p.html")],
+        setup=_loop("l.toml"),
+        needles=("l.toml", "symlink loop"),
+        absent=("p.html",),
+    ),
+    Case(
+        "show-scenario-fifo",
+        lambda e: ["show", str(e / "p.toml"), "-o", str(e / "p.html")],
+        setup=_fifo("p.toml"),
+        needles=("p.toml", "not a regular file"),
+        absent=("p.html",),
+    ),
+    Case(
+        "show-scenario-missing",
+        lambda e: ["show", str(e / "none.toml"), "-o", str(e / "p.html")],
+        needles=("none.toml", "no such file (expected a scenario file"),
+        absent=("p.html",),
+    ),
+    Case(
         "render-scenario-fifo",
         on("render", "p.toml"),
         setup=_fifo("p.toml"),
@@ -935,6 +955,31 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         "learn-missing-out",
         lambda e: ["learn", SC3],
         needles=("the following arguments are required: --out",),
+    ),
+    *(
+        Case(
+            f"{cmd}-unknown-flag-and-missing-arguments",
+            lambda e, cmd=cmd: [cmd, "--bogus-flag"],
+            needles=(f"ltlrl {cmd}: error: unrecognized argument: --bogus-flag", f"usage: ltlrl {cmd}"),
+        )
+        for cmd in ("translate", "explain", "learn", "plan", "render", "show", "sweep")
+    ),
+    Case(
+        "top-unknown-flag-before-command",
+        lambda e: ["--verbose", "learn", SC3],
+        needles=("ltlrl: error: unrecognized argument: --verbose", "usage: ltlrl "),
+    ),
+    Case(
+        "learn-max-memory-overflow",
+        learn_out("SC3", "{tmp}/run", "--max-memory", "9" * 400 + "T"),
+        needles=("argument --max-memory", "at most 1 EiB"),
+        absent=("run",),
+    ),
+    Case(
+        "verify-unknown-flag-abbreviation-ok-typo-not",
+        lambda e: ["verify", str(TINY), "--optim", "--certifcate", str(e / "c.json")],
+        needles=("unrecognized argument: --certifcate", "did you mean '--certificate'"),
+        absent=("c.json",),
     ),
     Case(
         "verify-both-forms",
