@@ -13,10 +13,13 @@ the command line turns any recorded interrupt into exit code 130. Without :func:
 a library), :func:`deferred` installs the handler for the duration of its block and delivers a held
 interrupt as ``KeyboardInterrupt`` when the block ends.
 
-A SIGINT that the parent process *ignores* stays ignored: a job started with ``&`` from a non-interactive
-shell, under ``nohup`` or by a supervisor that wants it immune to the terminal's Ctrl-C. ltlrl then never
-installs its handler, so such a run cannot be interrupted by SIGINT (as the shell intended), only stopped
-by SIGTERM or SIGKILL.
+SIGTERM (``kill``, a job scheduler's time limit) and SIGHUP (the terminal went away) are handled the
+same way under the command line: they stop the command like Ctrl-C, what Ctrl-C saves is saved, and the
+exit code is 128 + the signal number (143, 129) instead of 130 (:func:`exit_code`).
+
+A signal that the parent process *ignores* stays ignored: SIGINT for a job started with ``&`` from a
+non-interactive shell, SIGHUP under ``nohup``, anything after ``trap '' SIG``. ltlrl then never installs
+its handler for it, so such a run is not stopped by that signal, as the shell intended.
 """
 
 from __future__ import annotations
@@ -30,12 +33,18 @@ import threading
 from collections.abc import Iterator
 from types import FrameType
 
-__all__ = ["count", "deferred", "finish", "install", "installed", "managed", "release",
-           "running_as_the_command", "uninstall"]
+__all__ = ["SIGNALS", "count", "deferred", "exit_code", "finish", "install", "installed", "managed",
+           "release", "running_as_the_command", "uninstall", "what"]
+
+#: The signals the command line turns into a clean stop (those the platform has).
+SIGNALS: tuple[signal.Signals, ...] = tuple(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 
 
 class _State:
-    count = 0  # SIGINTs received since install()
+    count = 0  # stop signals (SIGINT, SIGTERM, SIGHUP) received since install()
+    first: int | None = None  # the first of them (it decides the exit code); kept after finish()
+    owned: tuple[int, ...] = ()  # the signals install() routed to _handler
     defer = 0  # nesting depth of deferred() sections (the start-up hold counts as one)
     installed = False
     held = False  # install(hold=True) and not yet released
@@ -46,6 +55,8 @@ _STATE = _State()
 
 def _handler(signum: int, frame: FrameType | None) -> None:
     _STATE.count += 1
+    if _STATE.first is None:
+        _STATE.first = signum
     if _STATE.defer == 0 and (_STATE.count == 1 or _STATE.count >= 4):
         raise KeyboardInterrupt
 
@@ -55,26 +66,32 @@ def _main_thread() -> bool:
 
 
 def install(*, hold: bool = False) -> bool:
-    """Route SIGINT through ltlrl's counting handler (main thread only; returns whether it did).
+    """Route SIGINT, SIGTERM and SIGHUP through ltlrl's counting handler (main thread only; a signal the
+    parent ignores stays ignored; returns whether any was routed).
 
     ``hold=True`` starts in a deferred state (used while the command line starts up: an interrupt then
     is only recorded, and the command exits 130 as soon as it can look); :func:`release` ends it.
     """
-    if not _main_thread() or _ignored():
+    if not _main_thread():
         return False
     if not _STATE.installed:
-        signal.signal(signal.SIGINT, _handler)
+        owned = []
+        for sig in SIGNALS:
+            current = signal.getsignal(sig)
+            if current == signal.SIG_IGN or (sig != signal.SIGINT and current != signal.SIG_DFL):
+                continue  # ignored by the parent (or someone else's handler): left as it is
+            signal.signal(sig, _handler)
+            owned.append(sig)
+        if not owned:
+            return False
+        _STATE.owned = tuple(owned)
         _STATE.installed = True
         _STATE.count = 0
+        _STATE.first = None
         if hold:
             _STATE.held = True
             _STATE.defer += 1
     return True
-
-
-def _ignored() -> bool:
-    """SIGINT is ignored (``SIG_IGN`` inherited from the parent, e.g. ``cmd &`` in a script, ``nohup``)."""
-    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN
 
 
 def running_as_the_command() -> bool:
@@ -99,9 +116,11 @@ def finish() -> bool:
     Ctrl-C in those last milliseconds would kill the process by the signal instead of ending it with an
     exit code. The caller turns an interrupt counted up to here into exit code 130.
     """
-    _STATE.defer += 1  # from here a SIGINT is only counted, never raised
+    _STATE.defer += 1  # from here a signal is only counted, never raised
     if _main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for sig in _STATE.owned or (signal.SIGINT,):
+            signal.signal(sig, signal.SIG_IGN)
+    _STATE.owned = ()
     pending = _STATE.count > 0
     _STATE.installed = False
     _STATE.count = 0
@@ -113,11 +132,27 @@ def finish() -> bool:
 def uninstall() -> None:
     """Give SIGINT back to Python's default handler and forget the count (tests, end of ``main``)."""
     if _STATE.installed and _main_thread():
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        for sig in _STATE.owned or (signal.SIGINT,):
+            signal.signal(sig, signal.default_int_handler if sig == signal.SIGINT else signal.SIG_DFL)
+    _STATE.owned = ()
     _STATE.installed = False
     _STATE.count = 0
     _STATE.defer = 0
     _STATE.held = False
+
+
+def exit_code() -> int:
+    """The exit code of a command stopped by a signal: 130 for Ctrl-C (SIGINT, or none recorded), else 128 +
+    the signal number (SIGTERM 143, SIGHUP 129), as a shell reports a process killed by it."""
+    return 130 if _STATE.first in (None, signal.SIGINT) else 128 + int(_STATE.first)
+
+
+def what() -> str:
+    """How the command was stopped, for its one line: ``interrupted`` or ``terminated (SIGTERM)``."""
+    if _STATE.first in (None, signal.SIGINT):
+        return "interrupted"
+    name = signal.Signals(_STATE.first).name
+    return f"{'hung up' if name == 'SIGHUP' else 'terminated'} ({name})"
 
 
 def installed() -> bool:
@@ -144,6 +179,7 @@ def managed() -> Iterator[None]:
         yield
         return
     _STATE.count = 0
+    _STATE.first = None
     signal.signal(signal.SIGINT, _handler)
     _STATE.installed = True
     try:

@@ -322,6 +322,10 @@ def _optional(name: str, step: Callable[[], Any], state: dict[str, Any]) -> Any:
         log.warning("%s skipped: %s", name, exc)
         state["skipped"].append(name)
     except Exception as exc:  # a failing renderer must not lose the learned policy
+        if _interrupts.count():  # the interrupt, swallowed by a library and turned into another error
+            state["interrupted"] = True
+            state["skipped"].append(name)
+            return None
         log.warning("%s skipped: internal error, please report: %s: %s", name, type(exc).__name__, exc)
         state["skipped"].append(name)
     finally:

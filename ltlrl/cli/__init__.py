@@ -8,7 +8,7 @@ One guard around every subcommand (:func:`main`) keeps those promises for comman
 ``LtlrlError`` is one ``ltlrl CMD: error: ...`` line and exit 2; an ``OSError`` names the path and the
 reason (exit 2); any other exception is a one-line "internal error, please report" with the version and
 exit 3 (the traceback only with ``--debug`` or ``LTLRL_DEBUG=1``); Ctrl-C anywhere is one line and exit
-130 (see ``ltlrl._interrupts``).
+130, SIGTERM and SIGHUP the same with exit 143 and 129 (see ``ltlrl._interrupts``).
 """
 
 from __future__ import annotations
@@ -61,7 +61,8 @@ _EPILOG = """\
 New to ltlrl? Start with the tutorial, docs/tutorial.md in the ltlrl repository (LTL, automata, scenarios,
 learning, certificates, step by step). 'ltlrl COMMAND --help' describes each command.
 
-exit codes: 0 ok/certified, 1 violated/infeasible, 2 bad input, 3 internal error, 130 interrupted.
+exit codes: 0 ok/certified, 1 violated/infeasible, 2 bad input, 3 internal error, 130 interrupted
+(Ctrl-C; 143 SIGTERM, 129 SIGHUP: stopped the same way).
 --debug (or LTLRL_DEBUG=1) shows the Python traceback of an error.
 
 """
@@ -285,10 +286,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         logging.getLogger("ltlrl").removeHandler(handler)
     interrupted = _interrupts.finish() if process else _interrupts.count() > 0
-    if interrupted and code != EXIT_INTERRUPTED:
-        code = EXIT_INTERRUPTED  # an interrupt that something swallowed still ends the command
-    if code == EXIT_INTERRUPTED and not said:
-        _say(f"{where[0]}: interrupted")
+    if interrupted or code == EXIT_INTERRUPTED:  # also an interrupt that something swallowed
+        code = _interrupts.exit_code()  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
+        if not said:
+            _say(f"{where[0]}: {_interrupts.what()}")
     return code
 
 

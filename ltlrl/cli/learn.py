@@ -149,7 +149,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         _summary(scenario, result, run_dir, time.perf_counter() - t0, interrupted=interrupted)
     if interrupted:
-        print(f"ltlrl learn: interrupted; the policy learned so far is saved in {run_dir}", file=sys.stderr)
+        print(f"ltlrl learn: {_interrupts.what()}; the policy learned so far is saved in {run_dir}",
+              file=sys.stderr)
         return EXIT_INTERRUPTED
     return 0 if result.certified else 1
 

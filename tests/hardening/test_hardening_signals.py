@@ -1,10 +1,11 @@
-"""``kill -9`` and Ctrl-C at sampled moments of ``ltlrl learn`` (issue 13, items 5 and 6).
+"""``kill -9``, Ctrl-C, SIGTERM and SIGHUP at sampled moments of ``ltlrl learn`` (issue 13, items 5, 6).
 
 After every trial the run directory is absent, the previous complete run, or a complete new one;
 ``ltlrl verify`` gives a clean verdict on it; an interrupt always ends with exit code 130 and one line
-(no traceback); and the next run into the same place leaves no temporary folder behind. Each test run
-samples a few moments over the whole command (start-up, learning, the write phase with its pictures and
-the planner); ``bench/hardening_bench.py --trials 120`` runs the long seeded version of the same trial.
+(no traceback), SIGTERM with 143 and SIGHUP with 129 the same way; and the next run into the same place
+leaves no temporary folder behind. Each test run samples a few moments over the whole command (start-up,
+learning, the write phase with its pictures and the planner); ``bench/hardening_bench.py --trials 120``
+runs the long seeded version of the same trial.
 """
 
 from __future__ import annotations
@@ -67,16 +68,17 @@ def check_trial(out: Path, code: int, err: str, sig: int, previous: bytes | None
     assert "Traceback" not in err, err
     if code == -signal.SIGKILL:
         assert sig == signal.SIGKILL
-    elif code == 130:
-        assert sig == signal.SIGINT
+    elif code in (130, 143, 129):  # Ctrl-C, SIGTERM, SIGHUP: the same clean stop, one line
+        assert code == (130 if sig == signal.SIGINT else 128 + sig), (code, sig)
         assert [line for line in err.splitlines() if line.strip()][-1].startswith("ltlrl"), err
-        assert "interrupted" in err, err
+        assert ("interrupted" if sig == signal.SIGINT else signal.Signals(sig).name) in err, err
+        assert "internal error" not in err, err
     else:
         assert code in (0, 1), (code, err)  # the command had finished before the signal arrived
     state = run_state(out)
     if state == "complete" and previous is not None and (out / "run.json").read_bytes() == previous:
         return "previous"
-    if state == "complete" and code == 130:
+    if state == "complete" and code in (130, 143, 129):
         assert json.loads((out / "run.json").read_text())["interrupted"] is True
     return state
 
@@ -99,7 +101,8 @@ def timing(tmp_path_factory: pytest.TempPathFactory) -> tuple[float, float, Path
 # Moments as fractions of the run after start-up: early learning, the middle, the write phase (pictures and
 # the planner take the last part of a short run), and the very end.
 MOMENTS = [(0.05, signal.SIGINT, False, 1), (0.35, signal.SIGKILL, True, 1), (0.6, signal.SIGINT, True, 2),
-           (0.8, signal.SIGKILL, False, 1), (0.92, signal.SIGINT, False, 1)]
+           (0.8, signal.SIGKILL, False, 1), (0.92, signal.SIGINT, False, 1), (0.5, signal.SIGTERM, True, 1),
+           (0.85, signal.SIGHUP, False, 1)]
 
 
 @pytest.mark.parametrize("fraction, sig, force, repeat", MOMENTS,
@@ -145,11 +148,11 @@ def test_two_writers_never_replace_each_other(tmp_path: Path) -> None:
     assert leftovers(tmp_path) == []
 
 
-def test_an_ignored_sigint_stays_ignored(tmp_path: Path) -> None:
-    """A job whose parent ignores SIGINT (``cmd &`` in a script, ``nohup``, ``trap '' INT``) is immune to
-    Ctrl-C by design: ltlrl must not install its handler over ``SIG_IGN`` and so make it interruptible."""
+def test_an_ignored_signal_stays_ignored(tmp_path: Path) -> None:
+    """A job whose parent ignores SIGINT (``cmd &`` in a script, ``trap '' INT``) or SIGHUP (``nohup``) is
+    immune to them by design: ltlrl must not install its handler over ``SIG_IGN``."""
     out = tmp_path / "run"
-    script = 'trap "" INT; exec "$@"'
+    script = 'trap "" INT HUP; exec "$@"'
     proc = subprocess.Popen(["sh", "-c", script, "sh", *_cmd(out, "--no-plots")], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, env=_env())
     sent = 0
@@ -157,7 +160,7 @@ def test_an_ignored_sigint_stays_ignored(tmp_path: Path) -> None:
     while proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
         with contextlib.suppress(ProcessLookupError):
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(signal.SIGHUP if sent % 2 else signal.SIGINT)
             sent += 1
     _, err = proc.communicate(timeout=120)
     assert sent >= 3  # the signals landed during the run (start-up, learning, saving)
