@@ -10,9 +10,10 @@ Usage: ``python bench/hardening_bench.py [--trials N] [--seed S] [--cases PATTER
    give, per class of the issue, the cases, how many pass, the median and largest cost, then every case
    with its verdict; the script exits 1 when a refusal fails or a case gives an unexpected exit code.
 2. ``--trials N`` seeded trials of ``ltlrl learn`` on examples/reach_avoid_3x3.toml (a fresh ``--out`` or
-   ``--force`` over a complete run), each sent ``kill -9`` or one to three Ctrl-Cs at a uniformly drawn
-   moment of the run; afterwards the run directory must be absent, the previous run, or a complete new
-   one that ``ltlrl verify`` judges cleanly (exit 0 or 1), every interrupt must end with exit code 130
+   ``--force`` over a complete run), each sent ``kill -9``, one to three Ctrl-Cs, a SIGTERM or a SIGHUP at
+   a uniformly drawn moment of the run; afterwards the run directory must be absent, the previous run, or
+   a complete new one that ``ltlrl verify`` judges cleanly (exit 0 or 1), every interrupt must end with
+   exit code 130 (143 for SIGTERM, 129 for SIGHUP; or 0/1 when the run had already finished), one line
    and no traceback, and the next run into the same place must leave no temporary folder. The table
    counts the outcomes; any violation is listed and makes the script exit 1.
 """
@@ -136,8 +137,9 @@ def trials(n: int, seed: int) -> tuple[dict[str, int], list[str]]:
         previous = (done / "run.json").read_bytes()
         for k in range(n):
             force = rng.random() < 0.5
-            sig = signal.SIGKILL if rng.random() < 0.5 else signal.SIGINT
-            repeat = 1 if sig == signal.SIGKILL else rng.choice((1, 1, 2, 3))
+            sig = rng.choice((signal.SIGKILL, signal.SIGKILL, signal.SIGINT, signal.SIGINT, signal.SIGTERM,
+                              signal.SIGHUP))
+            repeat = rng.choice((1, 1, 2, 3)) if sig == signal.SIGINT else 1
             delay = rng.uniform(0.0, whole * 1.1)
             out = base / f"t{k}" / "run"
             out.parent.mkdir()
@@ -164,8 +166,11 @@ def trials(n: int, seed: int) -> tuple[dict[str, int], list[str]]:
             what = f"trial {k}: {sig.name} x{sent} at {delay:.2f} s{' --force' if force else ''}"
             if "Traceback" in err:
                 problems.append(f"{what}: a traceback")
-            if sent and sig == signal.SIGINT and code != 130:
-                problems.append(f"{what}: exit {code}, expected 130 ({err.strip()[-200:]})")
+            expected = 130 if sig == signal.SIGINT else 128 + sig
+            if sent and sig != signal.SIGKILL and code not in (expected, 0, 1):
+                problems.append(f"{what}: exit {code}, expected {expected} ({err.strip()[-200:]})")
+            if sent and sig != signal.SIGKILL and code == expected and len(err.strip().splitlines()) != 1:
+                problems.append(f"{what}: not one line: {err.strip()[-300:]!r}")
             if state.startswith("BROKEN") or (force and state == "absent"):
                 problems.append(f"{what}: run directory {state}")
             again = subprocess.run([*base_cmd, "--force", "--no-plots"], capture_output=True, env=ENV,
@@ -173,7 +178,8 @@ def trials(n: int, seed: int) -> tuple[dict[str, int], list[str]]:
             left = [p.name for p in out.parent.iterdir() if ".ltlrl-" in p.name]
             if again.returncode != 0 or left:
                 problems.append(f"{what}: the next run left {left} (exit {again.returncode})")
-            key = (f"{'kill -9' if sig == signal.SIGKILL else 'Ctrl-C'}"
+            name = {signal.SIGKILL: "kill -9", signal.SIGINT: "Ctrl-C"}.get(sig, sig.name)
+            key = (f"{name}"
                    f"{'' if sent else ' (after the end)'}{' --force' if force else ''} → {state}")
             counts[key] = counts.get(key, 0) + 1
     return counts, problems
@@ -205,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     groups: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(r["group"], []).append(r)
-    for label, group in [*groups.items(), ("**all**", rows)]:
+    for label, group in [*groups.items(), ("**all**", rows)] if rows else []:
         ref = [r for r in group if r["code"] == 2]
         mib = [r["mib"] for r in group]
         cpu = [r["cpu"] for r in group]
@@ -232,8 +238,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.trials > 0:
         t0 = time.perf_counter()
         counts, problems = trials(args.trials, args.seed)
-        print(f"\n`kill -9` and Ctrl-C during `ltlrl learn` ({args.trials} trials, seed {args.seed}, "
-              f"{time.perf_counter() - t0:.0f} s): outcomes.\n")
+        print(f"\n`kill -9`, Ctrl-C, SIGTERM and SIGHUP during `ltlrl learn` ({args.trials} trials, seed "
+              f"{args.seed}, {time.perf_counter() - t0:.0f} s): outcomes.\n")
         print("| signal → run directory afterwards | trials |")
         print("|---|---:|")
         for key in sorted(counts):

@@ -32,6 +32,7 @@ import sys
 import threading
 from collections.abc import Iterator
 from types import FrameType
+from typing import Any
 
 __all__ = ["SIGNALS", "count", "deferred", "exit_code", "finish", "install", "installed", "managed",
            "release", "running_as_the_command", "uninstall", "what"]
@@ -61,6 +62,16 @@ def _handler(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
 
+def _unraisable(unraisable: Any) -> None:
+    """``sys.unraisablehook`` while the handler is installed: a ``KeyboardInterrupt`` raised inside a
+    ``__del__`` or a weakref callback cannot propagate and Python would print it with a traceback
+    ("Exception ignored in ..."); it is already counted, so it is dropped. Anything else is reported as
+    Python would."""
+    if unraisable.exc_type is KeyboardInterrupt:
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
@@ -88,6 +99,8 @@ def install(*, hold: bool = False) -> bool:
         _STATE.installed = True
         _STATE.count = 0
         _STATE.first = None
+        if sys.unraisablehook is sys.__unraisablehook__:
+            sys.unraisablehook = _unraisable
         if hold:
             _STATE.held = True
             _STATE.defer += 1
@@ -134,6 +147,8 @@ def uninstall() -> None:
     if _STATE.installed and _main_thread():
         for sig in _STATE.owned or (signal.SIGINT,):
             signal.signal(sig, signal.default_int_handler if sig == signal.SIGINT else signal.SIG_DFL)
+    if sys.unraisablehook is _unraisable:
+        sys.unraisablehook = sys.__unraisablehook__
     _STATE.owned = ()
     _STATE.installed = False
     _STATE.count = 0
@@ -181,6 +196,8 @@ def managed() -> Iterator[None]:
     _STATE.count = 0
     _STATE.first = None
     signal.signal(signal.SIGINT, _handler)
+    if sys.unraisablehook is sys.__unraisablehook__:
+        sys.unraisablehook = _unraisable
     _STATE.installed = True
     try:
         yield

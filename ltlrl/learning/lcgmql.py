@@ -654,6 +654,8 @@ def _run_discounted(model: ProductModel, cfg: LearnConfig, rng: np.random.Genera
             if step % upd_every == 0:
                 L.replay(batch)
             if step % check_every == 0 or step == budget:
+                if _interrupts.count():  # a Ctrl-C that a library swallowed still stops learning
+                    raise KeyboardInterrupt
                 chk = greedy_plan(model, L, max_states=cfg.check_max_states)
                 checks += 1
                 last_check = chk
@@ -755,6 +757,8 @@ def _run_cost(model: ProductModel, cfg: LearnConfig, rng: np.random.Generator, a
         return greedy_plan(model, FixedChoices(model, dec, mem), max_states=cfg.check_max_states)
 
     def progress(step: int, accepted: bool, best: int | None, bound: float) -> None:
+        if _interrupts.count():  # a Ctrl-C that a library swallowed still stops learning
+            raise KeyboardInterrupt
         if callback is not None:
             best_level = max(curve.progress) if curve.progress else 0
             callback(LearnProgress(step, budget, len(curve.returns), best_level, max_level,
