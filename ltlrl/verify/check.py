@@ -160,7 +160,9 @@ class _Runs:
 
     def walk_on(self, seq: list[int]) -> tuple[list[int], int | None]:
         """Extend a path by always taking the first successor, until a node repeats or the run stops."""
-        where = {x: k for k, x in enumerate(seq)}
+        where: dict[int, int] = {}
+        for k, x in enumerate(seq):
+            where.setdefault(x, k)  # the first visit: a path may close its loop on its last node
         if len(where) != len(seq):  # the path itself closes a loop (last node seen before)
             return seq[:-1], where[seq[-1]]
         cur = seq[-1]
