@@ -17,7 +17,8 @@ SLOW = {"three_agents"}
 #: beyond the exact planner: compared with the lower bound (five robots learn too slowly for the tests)
 BEYOND = {"four_agents_12x12", "five_agents_8x8"}
 NAMES = [pytest.param(p.stem, marks=pytest.mark.slow) if p.stem in SLOW else p.stem
-         for p in sorted(EXAMPLES.glob("*.toml")) if p.stem not in BEYOND]
+         for p in sorted(EXAMPLES.glob("*.toml"))
+         if p.stem not in BEYOND and load_scenario(p).slip == 0.0]  # plan costs are for slip 0
 
 
 @pytest.mark.parametrize("name", NAMES)
