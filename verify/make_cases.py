@@ -103,6 +103,28 @@ name = "r1"
 goal = { agent = "r1", region = "G" }
 """
 
+LEDGE_SLIP = """\
+# A ledge (slip = 0.1): the first step passes the obstacle, and a slip down lands in it. P(!obs U goal)
+# = 1369/1407 ≈ 0.973 (by hand: a = 37/40 b + 1/20 a, b = 37/40 + 1/40 a + 1/20 b).
+name = "ledge_slip"
+task = "!obs U goal"
+slip = 0.1
+forbidden = []
+map = [
+  "1.",
+  "oG",
+]
+
+[[agents]]
+name = "r1"
+
+[propositions]
+goal = { agent = "r1", region = "G" }
+"""
+
+#: P(!obs U goal) of the ledge case's policy, solved by hand.
+LEDGE_P = 1369 / 1407
+
 WALLED_SLIP = """\
 # Slippery floor, but the obstacle is behind a wall: the safety task holds on every path.
 name = "walled_slip"
@@ -392,7 +414,23 @@ def cases() -> dict[str, tuple[str, Policy, dict[str, Any]]]:
             {_one((0, 0)): ["right"], _one((0, 1)): ["right"], _one((0, 2)): ["stay"]},
             note="fine without slip; with slip a run may slip forever",
         ),
-        {"verdict": "violated", "kind": "task", "reason": "some run of the Markov chain"},
+        {"verdict": "violated", "kind": "task", "reason": "some run of the Markov chain", "notion": "surely",
+         "both": 1.0},
+    )
+    out["corridor_slip_almost_surely"] = (
+        CORRIDOR_SLIP,
+        out["corridor_slip_violated"][1],
+        {"verdict": "certified", "notion": "almost-surely", "both": 1.0},
+    )
+    out["ledge_slip_likely"] = (
+        LEDGE_SLIP,
+        _policy(
+            LEDGE_SLIP,
+            {_one((0, 0)): ["right"], _one((0, 1)): ["down"], _one((1, 1)): ["stay"],
+             _one((1, 0)): ["right"]},
+            note="a slip down on the first step lands in the obstacle (complete: a run that stops fails)",
+        ),
+        {"verdict": "certified", "notion": "probability", "min_probability": 0.9, "both": LEDGE_P},
     )
     out["walled_slip_ok"] = (
         WALLED_SLIP,

@@ -78,9 +78,15 @@ def check_case(case_dir: Path, backend: str, *, storm: bool = False) -> Result:
     """Verify one case with one backend and compare with its expected.json."""
     expected = json.loads((case_dir / "expected.json").read_text(encoding="utf-8"))
     t0 = time.perf_counter()
-    cert = verify_run(case_dir, backend=backend)
+    cert = verify_run(case_dir, backend=backend, notion=expected.get("notion"),
+                      min_probability=expected.get("min_probability"))
     seconds = time.perf_counter() - t0
     problems = []
+    if "notion" in expected and cert.notion != expected["notion"]:
+        problems.append(f"notion {cert.notion}, expected {expected['notion']}")
+    both = None if cert.probability is None else cert.probability["both"]
+    if "both" in expected and (both is None or abs(both - expected["both"]) > 1e-9):
+        problems.append(f"P(task and safe) = {both}, expected {expected['both']}")
     if cert.verdict != expected["verdict"]:
         problems.append(f"verdict {cert.verdict}, expected {expected['verdict']}")
     cex = cert.counterexample
@@ -95,6 +101,7 @@ def check_case(case_dir: Path, backend: str, *, storm: bool = False) -> Result:
     problems += recheck(cert, case_dir)
     prob = None
     if storm and cert.complete:
+        from ltlrl.ltl import parse
         from ltlrl.verify.storm import storm_probability
 
         prob = storm_probability(cert.induced_system, load_scenario(case_dir / "scenario.toml").formula)
@@ -102,6 +109,12 @@ def check_case(case_dir: Path, backend: str, *, storm: bool = False) -> Result:
             problems.append(f"Storm: P(φ) = {prob}, but every path satisfies φ")
         if cert.deterministic and not cert.accepts and prob > 1e-9:
             problems.append(f"Storm: P(φ) = {prob}, but the single run violates φ")
+        if cert.probability is not None:
+            if abs(prob - cert.probability["task"]) > 1e-6:
+                problems.append(f"Storm: P(φ) = {prob}, ltlrl: {cert.probability['task']}")
+            both_storm = storm_probability(cert.induced_system, parse(cert.probability["formulas"]["both"]))
+            if abs(both_storm - cert.probability["both"]) > 1e-6:
+                problems.append(f"Storm: P(task and safe) = {both_storm}, ltlrl: {cert.probability['both']}")
     return Result(case_dir.name, backend, cert.verdict, expected["verdict"], tuple(problems), seconds, prob)
 
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ltlrl.cli._args import output_file
+from ltlrl.cli._args import bounded_int, output_file, probability
 from ltlrl.cli._recheck import RECHECK_HELP
 from ltlrl.errors import LtlrlError
 
@@ -24,6 +24,13 @@ examples:
   ltlrl verify --scenario examples/patrol.toml --policy my_policy.json
   ltlrl verify runs/x -o product.svg --plan-png plan.png
   ltlrl verify runs/x --scenario edited.toml --recheck  # the old plan in a changed world
+  ltlrl verify runs/slippery --min-probability 0.85   # with slip: P(task and safe) >= 0.85?
+  ltlrl verify runs/slippery --surely            # every path, even with slip
+
+With slip > 0 the induced system is a Markov chain: the verifier prints P(task), P(safe)
+(no forbidden proposition ever holds) and P(task and safe), and certifies when P(task and
+safe) >= --min-probability (default 1: almost surely, decided by graph analysis alone);
+--surely asks for every path instead.
 
 exit codes: 0 certified, 1 violated (a counterexample is printed), 2 bad input,
 3 internal inconsistency.
@@ -99,6 +106,21 @@ def add_parser(subparsers: Any) -> None:
         help="also compute the exact optimum (ltlrl plan) and report the gap: plan cost minus optimal cost",
     )
     p.add_argument("--recheck", action="store_true", help=RECHECK_HELP)
+    notion = p.add_mutually_exclusive_group()
+    notion.add_argument(
+        "--min-probability",
+        type=probability,
+        default=None,
+        metavar="P",
+        help="certify when P(task and safe) >= P, P in [0, 1] (default with slip > 0: 1, almost surely)",
+    )
+    notion.add_argument("--surely", action="store_true",
+                        help="certify only when every path satisfies the task (the default for slip 0)")
+    notion.add_argument("--almost-surely", action="store_true",
+                        help="certify when P(task and safe) = 1, decided by graph analysis alone "
+                        "(the default for slip > 0)")
+    p.add_argument("--max-automaton-states", type=bounded_int(1, 10_000_000), default=None, metavar="N",
+                   help="cap on the limit-deterministic automata behind the probabilities (default 20,000)")
     p.set_defaults(run=run)
 
 
@@ -134,6 +156,13 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and Path(value).suffix.lower() not in known:  # before anything is written
             raise LtlrlError(f"{flag} {value}: expected a file ending in {', '.join(known)}")
     max_states = MAX_INDUCED_STATES if args.max_states is None else args.max_states
+    from ltlrl.automata.ldba import MAX_LDBA_STATES
+
+    quant = {
+        "min_probability": args.min_probability,
+        "notion": "surely" if args.surely else "almost-surely" if args.almost_surely else None,
+        "max_automaton_states": args.max_automaton_states or MAX_LDBA_STATES,
+    }
     if not 1 <= max_states <= MAX_STATES_FLAG:
         raise LtlrlError(f"--max-states must be a positive integer of at most {MAX_STATES_FLAG:,}, "
                          f"got {args.max_states}")
@@ -165,10 +194,11 @@ def run(args: argparse.Namespace) -> int:
             invariants=args.invariant,
             max_states=max_states,
             source=str(args.policy),
+            **quant,
         )
     else:
         cert = verify_run(
-            args.run_dir, backend=args.backend, invariants=args.invariant, max_states=max_states
+            args.run_dir, backend=args.backend, invariants=args.invariant, max_states=max_states, **quant
         )
         scenario_path = Path(args.run_dir) / "scenario.toml"
 

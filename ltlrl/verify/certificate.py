@@ -1,7 +1,9 @@
-"""Certificates (schema ``ltlrl.certificate/1``): verdict, sizes, witness, counterexample, prose.
+"""Certificates (schema ``ltlrl.certificate/2``): verdict, notion, probabilities, sizes, witness, evidence.
 
 The JSON schema is documented in docs/reference.md; other tools rely on it. Steps use the shared STEP
-shape ``{"t", "positions", "options", "label", "automaton"}`` of docs/architecture.md.
+shape ``{"t", "positions", "options", "label", "automaton"}`` of docs/architecture.md. Version 2 adds
+``notion`` (which of "surely", "almost surely", "with probability ≥ P" was checked), ``min_probability``
+and ``probability``; :func:`upgrade_certificate` reads version-1 files into the version-2 shape.
 """
 
 from __future__ import annotations
@@ -14,15 +16,26 @@ from ltlrl._style import letter_text
 
 __all__ = [
     "CERTIFICATE_SCHEMA",
+    "CERTIFICATE_SCHEMAS",
+    "NOTIONS",
     "VERDICTS",
     "Certificate",
     "Counterexample",
     "Lasso",
     "Step",
+    "upgrade_certificate",
 ]
 
 #: The schema version written into every certificate.
-CERTIFICATE_SCHEMA = "ltlrl.certificate/1"
+CERTIFICATE_SCHEMA = "ltlrl.certificate/2"
+
+#: Every schema version :func:`upgrade_certificate` reads.
+CERTIFICATE_SCHEMAS = ("ltlrl.certificate/1", "ltlrl.certificate/2")
+
+#: What "certified" means: every path satisfies the task (``surely``, the only notion of version 1), the
+#: probability of the task and the invariants is 1 (``almost-surely``, by graph analysis alone), or it
+#: is at least ``min_probability`` (``probability``).
+NOTIONS = ("surely", "almost-surely", "probability")
 
 #: The two verdicts.
 VERDICTS = ("certified", "violated")
@@ -91,16 +104,22 @@ COUNTEREXAMPLE_KINDS = ("task", "invariant", "incomplete", "not_initiable", "stu
 @dataclass(frozen=True)
 class Counterexample(Lasso):
     """A run showing a violation; ``kind`` (one of ``task, invariant, incomplete, not_initiable, stuck,
-    ambiguous``), ``reason`` in words, and ``at`` the offending step's ``t`` (None for ``task``)."""
+    ambiguous``), ``reason`` in words, and ``at`` the offending step's ``t`` (None for ``task``).
+
+    ``probability`` is set for the most probable violating prefix of a Markov chain (then ``cycle`` is
+    empty): the probability that a run starts with exactly these steps."""
 
     kind: str = "task"
     reason: str = ""
     at: int | None = None
+    probability: float | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """The lasso JSON plus ``kind``, ``reason`` and ``at``."""
+        """The lasso JSON plus ``kind``, ``reason``, ``at`` (and ``probability`` for a chain's prefix)."""
         out = super().to_json()
         out.update(kind=self.kind, reason=self.reason, at=self.at)
+        if self.probability is not None:
+            out["probability"] = self.probability
         return out
 
 
@@ -146,7 +165,16 @@ class Certificate:
         Wall time of the check (rebuilding the model, translating, exploring, checking).
     timings : mapping
         Seconds per phase: ``model`` (scenario to GridWorld, policy fit), ``translate`` (φ and ¬φ),
-        ``induced`` (exploring the system), ``check`` (products, emptiness, invariants, witness).
+        ``induced`` (exploring the system), ``check`` (products, emptiness, invariants, witness),
+        ``probability`` (the three probabilities).
+    notion : str
+        What ``verdict`` was decided on (one of :data:`NOTIONS`).
+    min_probability : float or None
+        The threshold of the ``probability`` notion (1.0 for ``almost-surely``; None for ``surely``).
+    probability : mapping or None
+        ``{"task", "safe", "both", "method", "tolerance", "residual", "chain_states",
+        "chain_transitions", ...}`` (docs/reference.md): P(task), P(no forbidden proposition ever holds)
+        and P(both) of the induced Markov chain.
     """
 
     verdict: str
@@ -175,6 +203,9 @@ class Certificate:
     plan_cost: tuple[int, int] | None
     seconds: float
     timings: Mapping[str, float] = field(default_factory=dict, compare=False)
+    notion: str = "surely"
+    min_probability: float | None = None
+    probability: Mapping[str, Any] | None = None
     _views: Any = field(default=None, compare=False, repr=False)
 
     @property
@@ -193,7 +224,7 @@ class Certificate:
         return 0 if self.certified else 1
 
     def to_json(self) -> dict[str, Any]:
-        """The certificate as JSON-ready data (schema ``ltlrl.certificate/1``; see docs/reference.md).
+        """The certificate as JSON-ready data (schema ``ltlrl.certificate/2``; see docs/reference.md).
 
         Examples
         --------
@@ -203,6 +234,9 @@ class Certificate:
         return {
             "schema": CERTIFICATE_SCHEMA,
             "verdict": self.verdict,
+            "notion": self.notion,
+            "min_probability": self.min_probability,
+            "probability": None if self.probability is None else dict(self.probability),
             "formula": self.formula,
             "scenario": self.scenario_name,
             "scenario_sha256": self.scenario_sha256,
@@ -314,13 +348,45 @@ def step_table(
     return "\n".join(lines)
 
 
+def format_probability(p: float) -> str:
+    """A probability for people: 6 significant digits, exactly ``0`` and ``1`` as such.
+
+    Examples
+    --------
+    >>> format_probability(0.8932047265674126), format_probability(1.0), format_probability(1e-12)
+    ('0.893205', '1', '1e-12')
+    """
+    return "0" if p == 0 else "1" if p == 1 else f"{p:.6g}"
+
+
+def _required(cert: Certificate) -> str:
+    if cert.notion == "almost-surely":
+        return "1 (almost surely)"
+    return f"{format_probability(cert.min_probability or 0.0)} (--min-probability)"
+
+
 def _explain(cert: Certificate, *, max_steps: int) -> str:
     out = []
     inv = ", ".join(cert.invariants) if cert.invariants else "none"
-    if cert.certified:
+    pr = cert.probability
+    probabilistic = cert.notion != "surely" and pr is not None
+    if cert.certified and probabilistic:
+        assert pr is not None
+        how = ("almost surely (with probability 1)" if cert.notion == "almost-surely"
+               else f"with probability {format_probability(pr['both'])} ≥ {_required(cert)}")
+        out.append(f"certified: the policy satisfies {cert.formula} and the invariants {how}")
+        out.append(f"  invariants: {inv}")
+    elif cert.certified:
         every = "" if cert.deterministic else " on every path of the Markov chain"
         out.append(f"certified: the policy satisfies {cert.formula}{every}")
         out.append(f"  invariants hold on every reachable state: {inv}")
+    elif probabilistic:
+        assert pr is not None
+        out.append(f"violated: P(task and safe) = {format_probability(pr['both'])} < {_required(cert)}")
+        pcex = cert.counterexample
+        if pcex is not None:
+            pp = "" if pcex.probability is None else f" (probability {format_probability(pcex.probability)})"
+            out.append(f"  most probable violating run{pp}: {pcex.reason}")
     else:
         assert cert.counterexample is not None
         out.append(f"violated: {cert.counterexample.reason}")
@@ -343,6 +409,11 @@ def _explain(cert: Certificate, *, max_steps: int) -> str:
         f"  scenario {cert.scenario_name} (sha256 {cert.scenario_sha256[:12]}…), "
         f"policy sha256 {cert.policy_sha256[:12]}…"
     )
+    if pr is not None:
+        out.append(f"  P(task) = {format_probability(pr['task'])}, "
+                   f"P(safe) = {format_probability(pr['safe'])}, "
+                   f"P(task and safe) = {format_probability(pr['both'])}  ({pr['method']}; residual ≤ "
+                   f"{pr['tolerance']:g}{', exact rationals' if pr.get('exact') else ''})")
     kind = "a single lasso" if cert.deterministic else "a Markov chain"
     out.append(
         f"  automaton of φ: {_plural(cert.automaton_states, 'state')}, of ¬φ: "
@@ -361,6 +432,10 @@ def _explain(cert: Certificate, *, max_steps: int) -> str:
         what = "counterexample (↻ marks where the loop starts; ✗ the offending step):"
         if not cex.cycle:
             what = "counterexample (the run stops at ✗):"
+        if cex.probability is not None:
+            mark = "the task now fails with probability 1" if cex.kind == "task" else "the failing step"
+            what = (f"most probable violating run prefix, probability {format_probability(cex.probability)} "
+                    f"(✗: {mark}):")
         out.append(what)
         loop = cex.cycle[0].t if cex.cycle else None
         out.append(
@@ -382,6 +457,33 @@ def _explain(cert: Certificate, *, max_steps: int) -> str:
         }[cex.automaton_of]
         out.append(f"  ({column}; label: the propositions true on arrival)")
     return "\n".join(out)
+
+
+def upgrade_certificate(obj: Mapping[str, Any]) -> dict[str, Any]:
+    """A certificate JSON object of any known schema version, in the shape of the current one.
+
+    Version 1 had no ``notion``, ``min_probability`` nor ``probability``: its verdict was always "every
+    path" (``surely``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown schema.
+
+    Examples
+    --------
+    >>> old = {"schema": "ltlrl.certificate/1", "verdict": "certified"}
+    >>> new = upgrade_certificate(old)
+    >>> new["schema"], new["notion"], new["probability"]
+    ('ltlrl.certificate/2', 'surely', None)
+    """
+    schema = obj.get("schema")
+    if schema not in CERTIFICATE_SCHEMAS:
+        raise ValueError(f"unknown certificate schema {schema!r}; known: {', '.join(CERTIFICATE_SCHEMAS)}")
+    out = dict(obj)
+    if schema == "ltlrl.certificate/1":
+        out.update(schema=CERTIFICATE_SCHEMA, notion="surely", min_probability=None, probability=None)
+    return out
 
 
 def _example() -> Certificate:

@@ -15,21 +15,37 @@ import os
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 from ltlrl._style import letter_text
 from ltlrl.automata import BuchiAutomaton, available_backends, translate
+from ltlrl.automata.ldba import MAX_LDBA_STATES
 from ltlrl.envs.scenario import Scenario, load_scenario
 from ltlrl.envs.world import GridWorld
-from ltlrl.errors import InconsistencyError, PolicyError, RunDirError, UnknownPropositionError, did_you_mean
-from ltlrl.ltl import And, Atom, Finally, Formula, Globally, Not, evaluate, parse, to_string
+from ltlrl.errors import (
+    AutomatonTooLarge,
+    InconsistencyError,
+    LtlrlError,
+    PolicyError,
+    RunDirError,
+    UnknownPropositionError,
+    did_you_mean,
+)
+from ltlrl.ltl import TRUE, And, Atom, Finally, Formula, Globally, Not, evaluate, parse, to_string
 from ltlrl.policy import Policy, policy_sha256, read_policy
 from ltlrl.verify._graph import best_lasso
-from ltlrl.verify.certificate import Certificate, Counterexample, Lasso, Step
+from ltlrl.verify.certificate import NOTIONS, Certificate, Counterexample, Lasso, Step
 from ltlrl.verify.induced import MAX_INDUCED_STATES, Defect, InducedSystem, build_induced, check_policy_fits
+from ltlrl.verify.probability import TOLERANCE, Solved, chain_of, formula_probability, most_probable_path
 
-__all__ = ["Product", "build_product", "clear_translation_cache", "verify_policy", "verify_run"]
+__all__ = ["SECOND_OPINION_MAX", "Product", "build_product", "clear_translation_cache", "safety_formula",
+           "verify_policy", "verify_run"]
+
+#: Products up to this many states get a second in-house opinion on P(task and safe): the subset +
+#: breakpoint route when the first one was the plain deterministic product (disagreement: exit 3).
+SECOND_OPINION_MAX = 20_000
 
 log = logging.getLogger(__name__)
 
@@ -339,8 +355,12 @@ def verify_policy(
     invariants: Iterable[str] = (),
     max_states: int = MAX_INDUCED_STATES,
     source: str = "policy.json",
+    min_probability: float | None = None,
+    notion: str | None = None,
+    max_automaton_states: int = MAX_LDBA_STATES,
 ) -> Certificate:
-    """Model-check ``policy`` on ``scenario``: the task and the invariants, on every reachable state.
+    """Model-check ``policy`` on ``scenario``: the task and the invariants, on every reachable state,
+    and the exact probabilities P(task), P(safe) and P(task and safe) of its induced Markov chain.
 
     Parameters
     ----------
@@ -356,12 +376,22 @@ def verify_policy(
         Cap on the explored induced states.
     source : str
         Name of the policy in error messages.
+    min_probability : float in [0, 1], optional
+        Certify when P(task and safe) is at least this (the ``probability`` notion; 1.0 is
+        ``almost-surely``).
+    notion : {"surely", "almost-surely", "probability"}, optional
+        What "certified" means. Default: ``surely`` for slip 0 (every path; the probabilities are 0 or 1
+        and agree with it), ``almost-surely`` for slip > 0, ``probability`` when ``min_probability < 1``.
+    max_automaton_states : int
+        Cap on the limit-deterministic automata behind the probabilities.
 
     Returns
     -------
     Certificate
-        ``verdict`` ``"certified"`` when the policy can always go on, every run satisfies φ (the product with
-        the automaton of ¬φ is empty) and no reachable step makes a forbidden proposition true.
+        ``surely``: ``verdict`` ``"certified"`` when the policy can always go on, every run satisfies φ (the
+        product with the automaton of ¬φ is empty) and no reachable step makes a forbidden proposition true.
+        ``almost-surely``: when P(task and safe) = 1, decided by graph analysis alone. ``probability``:
+        when P(task and safe) ≥ ``min_probability``. ``probability`` holds the three numbers.
 
     Raises
     ------
@@ -387,6 +417,8 @@ def verify_policy(
     ('certified', (2, 1))
     """
     t0 = time.perf_counter()
+    notion, min_probability = _notion(notion, min_probability, slip=scenario.slip if isinstance(
+        scenario, Scenario) else 0.0)
     if not isinstance(policy, Policy):
         raise TypeError(f"verify_policy expects an ltlrl.policy.Policy, got {type(policy).__name__}")
     if not isinstance(scenario, Scenario):
@@ -460,7 +492,22 @@ def verify_policy(
                     if first_bad is None:
                         first_bad = (system.depth(v) + 1, v, w)
     inv = {f"!{p}": ok for p, ok in holds_ok.items()}
-    certified = complete and negation_empty and all(holds_ok.values())
+    surely = complete and negation_empty and all(holds_ok.values())
+    t_prob = time.perf_counter()
+    solved, prob_json = _probabilities(
+        scenario, system, props, used, accepts=accepts, negation_empty=negation_empty,
+        invariants_hold=all(holds_ok.values()), surely=surely, max_automaton_states=max_automaton_states)
+    t_prob = time.perf_counter() - t_prob
+    both = prob_json["both"]
+    if notion == "surely":
+        certified = surely
+    elif notion == "almost-surely":
+        certified = prob_json["qualitative"]["both"] == "one"
+    else:
+        assert min_probability is not None
+        first = solved.get("both")
+        exact = None if first is None else first.exact
+        certified = (exact >= Fraction(min_probability)) if exact is not None else both >= min_probability
 
     witness: Lasso | None = None
     cost: tuple[int, int] | None = None
@@ -472,12 +519,16 @@ def verify_policy(
         witness = Lasso(tuple(pre), tuple(cyc), "phi")
 
     cex: Counterexample | None = None
-    if not certified:
+    solved_both = solved.get("both")
+    if not certified and notion != "surely" and not deterministic and solved_both is not None:
+        cex = _probable_counterexample(scenario, system, runs, solved_both, bit)
+    if not certified and cex is None:
         cex = _counterexample(scenario, system, runs, nprod, nlasso, first_bad, bit, deterministic)
 
     t4 = time.perf_counter()
     seconds = t4 - t0
-    timings = {"model": t1 - t0, "translate": t2 - t1, "induced": t3 - t2, "check": t4 - t3}
+    timings = {"model": t1 - t0, "translate": t2 - t1, "induced": t3 - t2, "check": t4 - t3 - t_prob,
+               "probability": t_prob}
     log.debug("verified %s in %.4f s: %s", scenario.name, seconds, "certified" if certified else "violated")
     return Certificate(
         verdict="certified" if certified else "violated",
@@ -506,8 +557,190 @@ def verify_policy(
         plan_cost=cost,
         seconds=seconds,
         timings=timings,
-        _views={"system": system, "phi": (prod, lasso, aut), "not_phi": (nprod, nlasso, neg)},
+        notion=notion,
+        min_probability=min_probability,
+        probability=prob_json,
+        _views={"system": system, "phi": (prod, lasso, aut), "not_phi": (nprod, nlasso, neg),
+                "probability": solved},
     )
+
+
+def _notion(notion: str | None, min_probability: float | None, *, slip: float) -> tuple[str, float | None]:
+    """The notion to check and its threshold, from the arguments and the scenario's slip."""
+    if min_probability is not None:
+        if isinstance(min_probability, bool) or not isinstance(min_probability, (int, float)) or not (
+                0.0 <= min_probability <= 1.0):
+            raise LtlrlError(f"min_probability must be a probability in [0, 1], got {min_probability!r}")
+        min_probability = float(min_probability)
+    if notion is not None and notion not in NOTIONS:
+        raise LtlrlError(f"notion must be one of {', '.join(NOTIONS)}, got {notion!r}")
+    if notion == "surely":
+        if min_probability is not None:
+            raise LtlrlError("a minimal probability does not go with the 'surely' notion (every path)")
+        return "surely", None
+    if notion == "almost-surely":
+        if min_probability not in (None, 1.0):
+            raise LtlrlError(f"'almost-surely' means probability 1, not {min_probability}")
+        return "almost-surely", 1.0
+    if notion == "probability" and min_probability is None:
+        raise LtlrlError("the 'probability' notion needs min_probability")
+    if min_probability is not None:
+        return ("almost-surely", 1.0) if min_probability == 1.0 else ("probability", min_probability)
+    return ("almost-surely", 1.0) if slip > 0 else ("surely", None)
+
+
+def safety_formula(props: Sequence[str]) -> Formula:
+    """``G (!p1 & !p2 & ...)`` (``G true`` without propositions): no forbidden proposition ever holds."""
+    body: Formula = TRUE
+    for p in props:
+        body = Not(Atom(p)) if body == TRUE else And(body, Not(Atom(p)))
+    return Globally(body)
+
+
+def _with_safety(formula: Formula, props: Sequence[str]) -> Formula:
+    """``formula & G !p`` for every ``p`` whose ``G !p`` is not already a top-level conjunct."""
+    have = set(_conjuncts(formula))
+    out = formula
+    for p in props:
+        g = Globally(Not(Atom(p)))
+        if g not in have:
+            out = And(out, g)
+            have.add(g)
+    return out
+
+
+def _probabilities(
+    scenario: Scenario,
+    system: InducedSystem,
+    props: Sequence[str],
+    backend: str,
+    *,
+    accepts: bool,
+    negation_empty: bool,
+    invariants_hold: bool,
+    surely: bool,
+    max_automaton_states: int,
+) -> tuple[dict[str, Solved | None], dict[str, Any]]:
+    """P(task), P(safe), P(both) of the induced chain, checked against the qualitative verdicts."""
+    chain = chain_of(system)
+    formulas = {"task": scenario.formula, "safe": safety_formula(props),
+                "both": _with_safety(scenario.formula, props)}
+    solved: dict[str, Solved | None] = {}
+    try:
+        for key, f in formulas.items():
+            if key == "both" and f == formulas["task"]:
+                solved[key] = solved["task"]
+                continue
+            solved[key] = formula_probability(chain, _translate(f, backend),
+                                              max_automaton_states=max_automaton_states)
+    except AutomatonTooLarge as exc:
+        if not system.deterministic:
+            raise AutomatonTooLarge(f"{exc} (the probabilities of a Markov chain need it; the cap is "
+                                    f"{max_automaton_states:,} states: ltlrl verify --max-automaton-states "
+                                    f"N, or --surely for the every-path check alone)") from None
+        solved = {}  # a single lasso: its probabilities are its verdicts (0 or 1)
+    complete = system.complete
+    if solved:
+        values = {k: v.value for k, v in solved.items() if v is not None}
+        qual = {k: v.qualitative for k, v in solved.items() if v is not None}
+        method = ("limit-deterministic" if any(v is not None and v.route.startswith("limit") for v in
+                                                solved.values()) else "deterministic") + \
+            " automaton product, bottom SCCs, sparse LU"
+    else:
+        det = {"task": complete and accepts, "safe": complete and invariants_hold, "both": surely}
+        values = {k: 1.0 if ok else 0.0 for k, ok in det.items()}
+        qual = {k: "one" if ok else "zero" for k, ok in det.items()}
+        method = "single lasso (the automata are too large for the product; 0 or 1 from the verdict)"
+    formula_text = to_string(scenario.formula)
+    # the qualitative verdicts and the numbers must agree
+    problems = []
+    if surely and qual["both"] != "one":
+        problems.append(f"every path satisfies the task and the invariants, yet P(both) = {values['both']}")
+    if complete and negation_empty and qual["task"] != "one":
+        problems.append(f"no run violates the task, yet P(task) = {values['task']}")
+    if not accepts and qual["task"] != "zero":
+        problems.append(f"no run satisfies the task, yet P(task) = {values['task']}")
+    if complete and invariants_hold and qual["safe"] != "one":
+        problems.append(f"the invariants hold on every reachable step, yet P(safe) = {values['safe']}")
+    if not invariants_hold and qual["safe"] == "one":
+        problems.append("a reachable step breaks an invariant, yet P(safe) = 1")
+    if system.deterministic and complete and (qual["both"] == "one") != surely:
+        problems.append(f"the single run {'satisfies' if surely else 'violates'} the task and invariants, "
+                        f"yet P(both) = {values['both']}")
+    t, sf, b = values["task"], values["safe"], values["both"]
+    if b > min(t, sf) + TOLERANCE or b < t + sf - 1 - TOLERANCE:
+        problems.append(f"P(both) = {b} is not between P(task) + P(safe) - 1 and min(P(task), P(safe)) "
+                        f"({t}, {sf})")
+    second = None
+    first = solved.get("both")
+    if first is not None and first.route.startswith("deterministic") and \
+            first.product_states <= SECOND_OPINION_MAX:
+        try:
+            other: Solved | None = formula_probability(
+                chain, _translate(formulas["both"], backend), route="breakpoint",
+                max_automaton_states=max_automaton_states)
+        except AutomatonTooLarge:
+            other = None  # no second opinion within the cap
+        second = None if other is None else other.route
+        if other is not None and (abs(other.value - first.value) > TOLERANCE or
+                                  other.qualitative != first.qualitative):
+            problems.append(f"P(both) is {first.value} by the deterministic product, {other.value} by the "
+                            f"limit-deterministic one")
+    if problems:
+        raise InconsistencyError(f"formula {formula_text!r}: the probabilities disagree with the other "
+                                 f"checks (backend {backend}): " + "; ".join(problems))
+    exact = {k: str(v.exact) for k, v in solved.items() if v is not None and v.exact is not None
+             and v.qualitative == "between"}
+    out: dict[str, Any] = {
+        "task": values["task"],
+        "safe": values["safe"],
+        "both": values["both"],
+        "method": method,
+        "tolerance": TOLERANCE,
+        "residual": max((v.residual for v in solved.values() if v is not None), default=0.0),
+        "chain_states": system.n_states,
+        "chain_transitions": system.n_transitions,
+        "qualitative": qual,
+        "exact": exact or None,
+        "product_states": {k: v.product_states for k, v in solved.items() if v is not None},
+        "automaton_states": {k: v.automaton_states for k, v in solved.items() if v is not None},
+        "second_opinion": second,
+        "formulas": {k: to_string(f) for k, f in formulas.items()},
+    }
+    return solved, out
+
+
+def _probable_counterexample(
+    scenario: Scenario, system: InducedSystem, runs: _Runs, solved: Solved, bit: dict[str, int]
+) -> Counterexample | None:
+    """The most probable violating run prefix of the chain (Dijkstra on -log p), as a counterexample."""
+    found = most_probable_path(solved)
+    if found is None:
+        return None
+    xs, _qs, prob, how = found
+    world = system.world
+    pre, _ = runs.steps(xs, [system.memory[x] for x in xs], None)
+    at = pre[-1].t
+    defects = {d.node: d for d in system.defects}
+    mask = sum(bit.values())
+    last_bits = world.label_bits(pre[-1].label)
+    if how == "dead" and xs[-1] in defects and not system.succ[xs[-1]] and not last_bits & mask:
+        d = defects[xs[-1]]
+        return Counterexample(tuple(pre), (), "policy", kind=d.kind,
+                              reason=_defect_reason(scenario, system, d, at), at=at, probability=prob)
+    if how == "dead" and last_bits & mask:
+        props = [p for p, b in bit.items() if last_bits & b]
+        prev = world.cells_of(pre[-2].positions) if len(pre) > 1 else world.cells_of(pre[-1].positions)
+        words = _explain_props(scenario, world, props, prev, world.cells_of(pre[-1].positions))
+        return Counterexample(tuple(pre), (), "policy", kind="invariant",
+                              reason=f"t={at}: " + "; ".join(words), at=at, probability=prob)
+    formula_text = to_string(scenario.formula)
+    if how == "dead":
+        reason = f"t={at}: after this step {formula_text} can no longer hold"
+    else:
+        reason = (f"t={at}: the run enters a bottom component of the chain where {formula_text} fails "
+                  f"with probability 1")
+    return Counterexample(tuple(pre), (), "policy", kind="task", reason=reason, at=at, probability=prob)
 
 
 def _defect_reason(scenario: Scenario, system: InducedSystem, d: Defect, t: int) -> str:
@@ -612,8 +845,13 @@ def verify_run(
     backend: str = "auto",
     invariants: Iterable[str] = (),
     max_states: int = MAX_INDUCED_STATES,
+    min_probability: float | None = None,
+    notion: str | None = None,
+    max_automaton_states: int = MAX_LDBA_STATES,
 ) -> Certificate:
     """Verify the policy of a run directory (``RUN_DIR/scenario.toml`` and ``RUN_DIR/policy.json``).
+
+    The keyword arguments are those of :func:`verify_policy`.
 
     Raises
     ------
@@ -645,6 +883,9 @@ def verify_run(
         invariants=invariants,
         max_states=max_states,
         source=str(d / "policy.json"),
+        min_probability=min_probability,
+        notion=notion,
+        max_automaton_states=max_automaton_states,
     )
 
 

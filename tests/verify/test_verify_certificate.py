@@ -58,21 +58,25 @@ def test_json_numbers_are_consistent() -> None:
     assert obj["automaton"]["states"] >= 1 and obj["product"]["states"] >= obj["induced"]["states"]
     assert obj["plan_cost"] == {"prefix": 12, "cycle": 1}
     assert len(obj["witness"]["prefix"]) + len(obj["witness"]["cycle"]) >= 13
-    assert set(obj["timings"]) == {"model", "translate", "induced", "check"}
+    assert set(obj["timings"]) == {"model", "translate", "induced", "check", "probability"}
     assert obj["seconds"] >= 0
 
 
 def test_markov_chain_semantics() -> None:
-    cert = verify_run(CASES / "corridor_slip_violated", backend="builtin")
+    cert = verify_run(CASES / "corridor_slip_violated", backend="builtin", notion="surely")
     assert not cert.deterministic and cert.evaluate is None
     assert cert.accepts and not cert.negation_empty  # some path reaches G, some never does
     assert cert.counterexample is not None and cert.counterexample.kind == "task"
     assert cert.counterexample.automaton_of == "not_phi"
     prefix, cycle = cert.counterexample.word()
     assert not evaluate("F goal", prefix, cycle)
-    ok = verify_run(CASES / "walled_slip_ok", backend="builtin")
+    ok = verify_run(CASES / "walled_slip_ok", backend="builtin", notion="surely")
     assert ok.certified and not ok.deterministic and ok.induced_transitions > ok.induced_states
     assert "on every path of the Markov chain" in ok.explain()
+    # the default with slip: almost surely (P = 1 by graph analysis), which the corridor meets
+    almost = verify_run(CASES / "corridor_slip_violated", backend="builtin")
+    assert almost.notion == "almost-surely" and almost.certified
+    assert almost.probability is not None and almost.probability["qualitative"]["both"] == "one"
 
 
 def test_exploration_cap() -> None:

@@ -48,7 +48,7 @@ def test_json_certificate(capsys: pytest.CaptureFixture[str], tmp_path: Path) ->
     assert code == 1
     obj = json.loads(out)
     assert obj == json.loads(cert_file.read_text(encoding="utf-8"))
-    assert obj["schema"] == "ltlrl.certificate/1" and obj["verdict"] == "violated"
+    assert obj["schema"] == "ltlrl.certificate/2" and obj["verdict"] == "violated"
     for key in (
         "formula",
         "scenario_sha256",
