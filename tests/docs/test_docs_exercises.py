@@ -41,9 +41,11 @@ SAYS = [
     '**"t=5: policy\nincomplete at positions [(2, 1)]"**',
     '**"t=2: agents r1 and r2 swap cells (0, 1) and (0, 2)"**',
     "**not certified**", "**still is**", '**"t=8: policy incomplete"**', "**differs from t=4 on**",
-    "**prefix 12 + cycle 1**", "**violated**", "**certified on every path of the Markov chain**",
+    "**prefix 12 + cycle 1**", "**almost surely (with probability 1)**", "**violated with `--surely`**",
+    "**certified on every path of the Markov chain**",
     "**prefix 6 + cycle 1**", "**`Pmax = 0.972264`**", "**up through row 0**", "**`Pmax = 0.84913`**",
-    "**Neither policy is certified.**", "**t=1: the policy's memory is stuck**",
+    "**`P(task and safe) = 0.972264 < 1 (almost surely)`**", "**certified**",
+    "**t=1: the policy's memory is stuck**", "**`P(task and safe) = 0`**",
     "**some run of the Markov chain (with slips; below) loops forever (t=0..0)**",
 ]
 
@@ -116,10 +118,14 @@ def test_exercise_commands_run_and_show_what_the_solutions_say(
     m = re.search(r"optimum: prefix (\d+) \+ cycle (\d+) = \d+ steps; gap (\d+) step", relearned)
     assert relearned.startswith("certified") and m is not None and m.group(1, 2) == ("12", "1")
     assert int(m.group(3)) >= 0
-    assert "some run of the Markov chain (with slips; below) loops forever" in \
-        output("verify", "verify/cases/corridor_slip_violated")
+    corridor = "ltlrl verify verify/cases/corridor_slip_violated"
+    almost = "and the invariants almost surely (with probability 1)"
+    assert outputs[corridor].startswith(f"certified: the policy satisfies F goal {almost}")
+    assert "some run of the Markov chain (with slips; below) loops forever" in outputs[f"{corridor} --surely"]
+    walled_ok = "ltlrl verify verify/cases/walled_slip_ok"
+    assert outputs[walled_ok].startswith(f"certified: the policy satisfies G !obs {almost}")
     assert "certified: the policy satisfies G !obs on every path of the Markov chain" in \
-        output("verify", "verify/cases/walled_slip_ok")
+        outputs[f"{walled_ok} --surely"]
     assert (tmp_path / "runs" / "exercises" / "what_if.html").stat().st_size > 10_000
     # 5. the ledge: the short plan walks it, the safest policy goes round, neither is certified
     ledge = "ltlrl plan docs/exercises/ledge_slip.toml"
@@ -130,10 +136,17 @@ def test_exercise_commands_run_and_show_what_the_solutions_say(
     assert all(f"(0,{c}) ->" in safe for c in range(7)) and "10    1  (2,6) -> stay   {goal}" in safe
     walled = outputs["ltlrl plan docs/exercises/ledge_slip_walled.toml"]
     assert "Pmax = 0.84913 " in walled and 0.84913 < 0.975 ** 6 < 0.972264
+    verify_safe = "ltlrl verify runs/exercises/ledge_safe"
+    assert outputs[verify_safe].startswith("violated: P(task and safe) = 0.972264 < 1 (almost surely)")
+    assert "most probable violating run (probability 0.025): t=1:" in outputs[verify_safe]
+    assert outputs[f"{verify_safe} --min-probability 0.97"].startswith("certified: the policy satisfies "
+                                                                       "!obs U goal and the invariants "
+                                                                       "with probability 0.972264")
     assert "violated: some run of the Markov chain (with slips; below) loops forever (t=0..0)" in \
-        outputs["ltlrl verify runs/exercises/ledge_safe"]
-    assert "violated: t=1: the policy's memory is stuck: its automaton has no successor of state 0 on {obs}" \
-        in outputs["ltlrl verify runs/exercises/ledge_short"]
+        outputs[f"{verify_safe} --surely"]
+    short = outputs["ltlrl verify runs/exercises/ledge_short"]
+    assert short.startswith("violated: P(task and safe) = 0 < 1 (almost surely)")
+    assert "(probability 0.025): t=1: the policy's memory is stuck: its automaton has no successor" in short
     assert (tmp_path / "runs" / "exercises" / "ledge_short.html").stat().st_size > 10_000
 
 
