@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from ltlrl.cli._args import output_file
+from ltlrl.cli._args import output_file, probability
 from ltlrl.cli._recheck import RECHECK_HELP
 from ltlrl.errors import LtlrlError, PlanTooLarge
 
@@ -28,6 +28,7 @@ examples:
   ltlrl show examples/warehouse.toml -o runs/warehouse_optimal.html
   ltlrl show --formula 'a U b' -o runs/a_U_b.html
   ltlrl show runs/x --scenario edited.toml --recheck -o runs/what_if.html
+  ltlrl show runs/slippery --min-probability 0.9 -o runs/slippery.html   # with slip, as in verify
 
 The page is one file: no server, no network (it works offline in a classroom). Keys: ← → step,
 space play/pause, Home/End first/last. Exit 0 when the page is written (whatever the verdict;
@@ -61,6 +62,13 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--invariant", action="append", default=[], metavar="PROP",
                    help="another proposition forbidden on every reachable state (repeatable, as in verify)")
     p.add_argument("--recheck", action="store_true", help=RECHECK_HELP)
+    notion = p.add_mutually_exclusive_group()
+    notion.add_argument("--min-probability", type=probability, default=None, metavar="P",
+                        help="with slip: show the run as certified when P(task and safe) >= P (as in verify)")
+    notion.add_argument("--surely", action="store_true",
+                        help="certified only when every path satisfies the task (as in verify)")
+    notion.add_argument("--almost-surely", action="store_true",
+                        help="with slip: certified when P(task and safe) = 1 (the default, as in verify)")
     p.add_argument("--title", help="the page's title (default: the scenario and what is shown)")
     p.set_defaults(run=run)
 
@@ -71,6 +79,8 @@ def _certificate(args: argparse.Namespace) -> Any:
     from ltlrl.policy import read_policy
     from ltlrl.verify import MAX_INDUCED_STATES, verify_policy, verify_run
 
+    quant = {"min_probability": args.min_probability,
+             "notion": "surely" if args.surely else "almost-surely" if args.almost_surely else None}
     if args.recheck:
         from ltlrl.cli._recheck import recheck_from_args
 
@@ -83,7 +93,7 @@ def _certificate(args: argparse.Namespace) -> Any:
             missing = "--policy" if args.scenario else "--scenario"
             raise LtlrlError(f"missing {missing}: --scenario S.toml and --policy P.json go together")
         return verify_policy(load_scenario(args.scenario), read_policy(args.policy), backend=args.backend,
-                             invariants=args.invariant, source=str(args.policy))
+                             invariants=args.invariant, source=str(args.policy), **quant)
     if args.source is None:
         raise LtlrlError("missing what to show: give a RUN_DIR, a SCENARIO.toml, --scenario and --policy, "
                          "or --formula F")
@@ -101,8 +111,8 @@ def _certificate(args: argparse.Namespace) -> Any:
         if not best.feasible:
             raise LtlrlError(f"{source}: nothing to show: the task is infeasible ({best.reason})")
         return verify_policy(scenario, best.policy(), backend=args.backend, invariants=args.invariant,
-                             source=f"the optimal plan of {source}")
-    return verify_run(source, backend=args.backend, invariants=args.invariant)
+                             source=f"the optimal plan of {source}", **quant)
+    return verify_run(source, backend=args.backend, invariants=args.invariant, **quant)
 
 
 def run(args: argparse.Namespace) -> int:

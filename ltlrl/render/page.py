@@ -225,18 +225,23 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
     levels = _levels_if_meaningful(aut)
     forbidden = [k[1:] for k in cert.invariants]
     cex = cert.counterexample
+    summary = cert.explain().splitlines()[0]  # the verifier's own verdict, in its own words
     if cert.certified or cex is None:
-        verdict, text = "certified", f"✓ certified: every run of the policy satisfies {cert.formula}"
-        if cert.plan_cost is not None:
+        verdict, text = "certified", f"✓ {summary}"
+        if cert.plan_cost is not None and cert.deterministic:
             text += f" (prefix {cert.plan_cost[0]} + cycle {cert.plan_cost[1]} steps)"
         bad, bad_text, bad_loop = None, "", False
         fixed = [s.automaton for s in steps] if lasso.automaton_of == "phi" else None
-        name = "the certified run"
+        name = "the certified run" if cert.deterministic else "a run of the certified policy (one path)"
     else:
-        verdict, text = "violated", f"✗ violated: {cex.reason}"
+        verdict, text = "violated", f"✗ {summary}"
         bad = next((k for k, s in enumerate(steps) if s.t == cex.at), None) if cex.at is not None else None
         bad_text, bad_loop, fixed = cex.reason, cex.kind == "task", None
         name = "the counterexample"
+        if cex.probability is not None:  # a Markov chain's most probable violating prefix
+            from ltlrl.verify.certificate import format_probability
+
+            name = f"the most probable violating run (probability {format_probability(cex.probability)})"
     run = _run_data(aut, letters, loop=loop, fixed=fixed, levels=levels, name=name, verdict=verdict,
                     verdict_text=text, positions=[s.positions for s in steps],
                     options=[s.options for s in steps], forbidden=forbidden, bad=bad, bad_text=bad_text,

@@ -102,6 +102,35 @@ def test_counterexample_pages_mark_the_failure(case: str) -> None:
         assert 'id="mark-0"' in page  # the ✗ on the grid
 
 
+def test_slippery_pages_say_what_the_verifier_checked() -> None:
+    """With slip the page's verdict is the verifier's own: almost surely, or a probability below 1."""
+    almost = _data(certificate_page(verify_run(CASES / "corridor_slip_violated")))
+    assert almost["runs"][0]["verdict_text"] == (
+        "✓ certified: the policy satisfies F goal and the invariants almost surely (with probability 1)")
+    assert almost["title"] == "corridor_slip: a run of the certified policy (one path)"
+    likely = _data(certificate_page(verify_run(CASES / "ledge_slip_likely")))  # P ≈ 0.973 < 1
+    assert likely["runs"][0]["verdict_text"].startswith("✗ violated: P(task and safe) = 0.972992 < 1")
+    assert likely["title"] == "ledge_slip: the most probable violating run (probability 0.025)"
+    surely = _data(certificate_page(verify_run(CASES / "corridor_slip_violated", notion="surely")))
+    assert surely["runs"][0]["verdict_text"].startswith("✗ violated: some run of the Markov chain")
+
+
+def test_show_checks_what_verify_checks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`ltlrl show` takes verify's --min-probability / --surely, and its page says the same verdict."""
+    page = tmp_path / "p.html"
+    assert main(["show", str(CASES / "ledge_slip_likely"), "--min-probability", "0.9", "-o", str(page)]) == 0
+    assert _data(page.read_text(encoding="utf-8"))["runs"][0]["verdict_text"] == (
+        "✓ certified: the policy satisfies !obs U goal and the invariants with probability 0.972992 ≥ 0.9 "
+        "(--min-probability)")
+    assert main(["show", str(CASES / "walled_slip_ok"), "--surely", "-o", str(page)]) == 0
+    verdict = _data(page.read_text(encoding="utf-8"))["runs"][0]["verdict_text"]
+    assert "on every path of the Markov chain" in verdict
+    capsys.readouterr()
+    both = ["--surely", "--min-probability", "0.5"]
+    assert main(["show", str(CASES / "tiny_ok"), *both, "-o", str(page)]) == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
 def test_formula_page_words_are_what_the_evaluator_says() -> None:
     data = _data(formula_page("a U b"))
     assert not data["grid"] and [r["verdict"] for r in data["runs"]] == ["accepted", "rejected"]
