@@ -367,9 +367,8 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
             for i, (n, c) in enumerate(zip(data["agents"], data["colours"], strict=True))) + "</ul></div>")
     invariants = "".join(f'<li data-prop="{esc(p)}"><span class="mark">✓</span> !{esc(p)}</li>'
                          for p in data["invariants"])
-    no_invariants = "" if data["invariants"] else (
-        '<span id="no-invariants">none: no proposition is forbidden on its own (the task says it all)</span>'
-        if data["grid"] else '<span id="no-invariants">none: a formula alone has no invariants</span>')
+    no_invariants = "" if data["invariants"] else (  # a formula's page has none, and hides the box
+        '<span id="no-invariants">none: no proposition is forbidden on its own (the task says it all)</span>')
     product = ""
     if product_svg is not None:
         product = ('<details id="product"><summary>the product of the run with the automaton '
@@ -404,8 +403,8 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
 <div><span class="label">time step</span><span id="time"></span><br><span id="loopnote"></span></div>
 <div><span class="label">letter just read</span><span id="letter"></span></div>
 <div><span class="label">automaton of φ</span><span id="state"></span></div>
-<div><span class="label">invariants at this step</span><ul id="invariants">{invariants}</ul>
-{no_invariants}</div>
+<div{'' if data["grid"] else ' hidden'}><span class="label">invariants at this step</span>
+<ul id="invariants">{invariants}</ul>{no_invariants}</div>
 {robots}
 </section>
 </div>

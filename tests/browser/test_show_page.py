@@ -234,7 +234,7 @@ def test_formula_page_steps_through_both_words(browser: Any, pages: dict[str, Pa
     buttons[1].click()
     assert _text(browser, "verdict").startswith("✗ rejected") and _step(browser) == 0
     assert buttons[1].get_attribute("aria-pressed") == "true"
-    assert _text(browser, "no-invariants").startswith("none")
+    assert not browser.find_element("id", "invariants").is_displayed()  # a formula has no invariants
     # the automaton enlarged over the whole window: the keys still step the run, the pane says where
     buttons[0].click()
     pane = browser.find_element("id", "aut-pane")

@@ -108,7 +108,9 @@ def test_slippery_pages_say_what_the_verifier_checked() -> None:
     assert almost["runs"][0]["verdict_text"] == (
         "✓ certified: the policy satisfies F goal and the invariants almost surely (with probability 1)")
     assert almost["title"] == "corridor_slip: a run of the certified policy (one path)"
-    likely = _data(certificate_page(verify_run(CASES / "ledge_slip_likely")))  # P ≈ 0.973 < 1
+    page = certificate_page(verify_run(CASES / "ledge_slip_likely"))  # P ≈ 0.973 < 1; forbidden = []
+    assert '<span id="no-invariants">none: no proposition is forbidden' in page
+    likely = _data(page)
     assert likely["runs"][0]["verdict_text"].startswith("✗ violated: P(task and safe) = 0.972992 < 1")
     assert likely["title"] == "ledge_slip: the most probable violating run (probability 0.025)"
     surely = _data(certificate_page(verify_run(CASES / "corridor_slip_violated", notion="surely")))
