@@ -8,7 +8,15 @@ from ltlrl._style import FONT, VIOLATION
 from ltlrl.automata.buchi import BuchiAutomaton
 from ltlrl.ltl.formula import TRUE, Formula
 
-__all__ = ["FACTOR_MIN_APS", "MAX_DRAWN_STATES", "SCC_COLORS", "common_literals", "guard_text", "to_dot"]
+__all__ = [
+    "FACTOR_MIN_APS",
+    "MAX_DRAWN_STATES",
+    "SCC_COLORS",
+    "common_literals",
+    "compact_guard_text",
+    "guard_text",
+    "to_dot",
+]
 
 #: Drawings above this many states are truncated (BFS order from the initial state) with a "…" node.
 MAX_DRAWN_STATES = 50
@@ -75,6 +83,41 @@ def common_literals(aut: BuchiAutomaton, edges: Iterable[tuple[int, Formula, int
     return term_formula(aut.aps, (value, care)), [alg.to_formula(alg.exist(names, u), aut.aps) for u in bdds]
 
 
+def _flat(f: Formula, op: type) -> list[Formula]:
+    return [*_flat(f.left, op), *_flat(f.right, op)] if isinstance(f, op) else [f]  # type: ignore[attr-defined]
+
+
+def compact_guard_text(aps: tuple[str, ...], guard: Formula) -> str:
+    """The shorter of the guard's minimal sum of products and its minimal product of sums, as text.
+
+    ``(!a | b) & (!c | d)`` reads better than the four terms of its sum of products; a conjunction of
+    literals stays one. (The pictures use this; the text outputs print :func:`guard_text`.)
+
+    Examples
+    --------
+    >>> from ltlrl.ltl import parse
+    >>> compact_guard_text(("a", "b", "c", "d"), parse("(!a | b) & (!c | d)"))
+    '(!a | b) & (!c | d)'
+    >>> compact_guard_text(("a", "b"), parse("a & !b | b & a"))
+    'a'
+    """
+    from ltlrl.automata._bdd import algebra
+    from ltlrl.ltl.formula import And, Not, Or
+
+    alg = algebra()
+    u = alg.from_formula(guard, {ap: j for j, ap in enumerate(aps)})
+    dnf = guard_text(alg.to_formula(u, aps))
+    if alg.is_true(u) or alg.is_false(u):
+        return dnf
+    clauses = []
+    for term in _flat(alg.to_formula(~u, aps), Or):  # De Morgan: not (t1 | t2) = !t1 & !t2
+        lits = [lit.arg if isinstance(lit, Not) else Not(lit) for lit in _flat(term, And)]
+        text = " | ".join(guard_text(lit) for lit in lits)
+        clauses.append(f"({text})" if len(lits) > 1 else text)
+    cnf = " & ".join(clauses)
+    return cnf if len(cnf) < len(dnf) else dnf
+
+
 def _esc(s: str) -> str:
     """Escape text for a double-quoted DOT string (``\\n`` sequences in ``s`` stay line breaks)."""
     return s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
@@ -113,7 +156,8 @@ def to_dot(aut: BuchiAutomaton, *, title: str | None = None, highlight_states: I
     Automata over many propositions stay readable: with ``factor`` (by default when the automaton has at
     least :data:`FACTOR_MIN_APS` propositions) the literals every drawn edge requires
     (:func:`common_literals`: typically ``!collision & !obs``) are said once under the title, "every edge
-    also requires …", and each edge shows only the rest of its guard, as a minimal DNF.
+    also requires …", and each edge shows only the rest of its guard, as the shorter of its minimal sum
+    of products and product of sums (:func:`compact_guard_text`).
 
     Examples
     --------
@@ -133,12 +177,14 @@ def to_dot(aut: BuchiAutomaton, *, title: str | None = None, highlight_states: I
     texts = {k: guard_text(aut.edges[k][1]) for k in shown}
     if factor is None:
         factor = len(aut.aps) >= FACTOR_MIN_APS
-    if factor and len(shown) > 1:
-        common, rest = common_literals(aut, [aut.edges[k] for k in shown])
+    if factor and shown:
+        common, rest = common_literals(aut, [aut.edges[k] for k in shown]) if len(shown) > 1 else (TRUE, [])
         if common != TRUE:
-            texts = {k: guard_text(g) for k, g in zip(shown, rest, strict=True)}
             note = f"every edge also requires {guard_text(common)}"
             title = note if title is None else f"{title}\n{note}"
+        else:
+            rest = [aut.edges[k][1] for k in shown]
+        texts = {k: compact_guard_text(aut.aps, g) for k, g in zip(shown, rest, strict=True)}
     lines = ["digraph G {", "  rankdir=LR", f'  node [shape=circle, fontname="{FONT}"]',
              f'  edge [fontname="{FONT}"]', f'  fontname="{FONT}"']
     if id_prefix is not None:

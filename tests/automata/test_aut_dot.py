@@ -113,3 +113,29 @@ def test_many_propositions_print_common_literals_once() -> None:
     small = translate("F goal & G !obs", backend="builtin")
     assert "every edge" not in small.to_dot() and "every edge" not in aut.to_dot(factor=False)
     assert "every edge also requires !obs" in small.to_dot(factor=True)
+
+
+@pytest.mark.parametrize("task", ["G (a -> F b) & G (c -> F d) & G !e", "G F a & G F b & G !(a & b & c)",
+                                  "F(pick1 & F drop1) & F(pick2 & F drop2) & G !obs & G !collision"])
+def test_picture_guards_are_compact_and_mean_the_same(task: str) -> None:
+    """Each drawn guard is the shorter of its DNF and CNF, and, with the common literals, the same letters."""
+    import re
+
+    from ltlrl.automata import translate
+    from ltlrl.automata._bdd import algebra
+    from ltlrl.automata.dot import common_literals, compact_guard_text
+    from ltlrl.ltl import parse
+
+    aut = translate(task, backend="builtin")
+    text = aut.to_dot(id_prefix="q_")
+    labels = {int(k): v for v, k in re.findall(r'label="([^"]*)", id="q_e(\d+)"', text)}
+    assert len(labels) == len(aut.edges)
+    common, _ = common_literals(aut)
+    alg = algebra()
+    index = {ap: j for j, ap in enumerate(aut.aps)}
+    for k, (_src, guard, _dst) in enumerate(aut.edges):
+        assert alg.from_formula(parse(labels[k]) & common, index) == alg.from_formula(guard, index)
+        assert len(labels[k]) <= len(str(guard))
+    assert compact_guard_text(("a", "b", "c", "d", "e"),
+                              parse("!a & !c & !e | !a & d & !e | b & !c & !e | b & d & !e")) == \
+        "(!a | b) & (!c | d) & !e"
