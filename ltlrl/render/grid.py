@@ -448,7 +448,10 @@ def plan_figure(world_or_scenario: GridWorld | Scenario, steps: Sequence[Mapping
             at = labels.place(text, 6, spots, va="top", must=True)
             wait_notes.append((at, text, robot_colour(i)))
     for at, text, colour in wait_notes:
-        ax.text(*at, text, ha="center", va="top", fontsize=6, color=colour, fontweight="bold", zorder=14,
+        if at is None:  # cannot happen with must=True; keeps the type checker informed
+            continue
+        ax.text(at[0], at[1], text, ha="center", va="top", fontsize=6, color=colour, fontweight="bold",
+                zorder=14,
                 bbox={"boxstyle": "round,pad=0.12", "facecolor": "white", "edgecolor": colour,
                       "linewidth": 0.6, "alpha": 0.95})
     numbers: list[tuple[bool, int, int, str, list[tuple[float, float]], str]] = []

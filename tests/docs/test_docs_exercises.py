@@ -117,9 +117,12 @@ def test_exercise_commands_run_and_show_what_the_solutions_say(
     assert relearned.startswith("certified") and m is not None and m.group(1, 2) == ("12", "1")
     assert int(m.group(3)) >= 0
     assert "some run of the Markov chain (with slips; below) loops forever" in \
-        output("verify", "verify/cases/corridor_slip_violated")
+        output("verify", "--surely", "verify/cases/corridor_slip_violated")
     assert "certified: the policy satisfies G !obs on every path of the Markov chain" in \
-        output("verify", "verify/cases/walled_slip_ok")
+        output("verify", "--surely", "verify/cases/walled_slip_ok")
+    corridor = outputs["ltlrl verify verify/cases/corridor_slip_violated"]
+    assert corridor.startswith("certified") and "almost surely" in corridor
+    assert "P(task) = 1, P(safe) = 1, P(task and safe) = 1" in corridor
     assert (tmp_path / "runs" / "exercises" / "what_if.html").stat().st_size > 10_000
     # 5. the ledge: the short plan walks it, the safest policy goes round, neither is certified
     ledge = "ltlrl plan docs/exercises/ledge_slip.toml"
@@ -130,10 +133,13 @@ def test_exercise_commands_run_and_show_what_the_solutions_say(
     assert all(f"(0,{c}) ->" in safe for c in range(7)) and "10    1  (2,6) -> stay   {goal}" in safe
     walled = outputs["ltlrl plan docs/exercises/ledge_slip_walled.toml"]
     assert "Pmax = 0.84913 " in walled and 0.84913 < 0.975 ** 6 < 0.972264
+    assert "violated: P(task and safe) = 0.972264 < 1" in outputs["ltlrl verify runs/exercises/ledge_safe"]
     assert "violated: some run of the Markov chain (with slips; below) loops forever (t=0..0)" in \
-        outputs["ltlrl verify runs/exercises/ledge_safe"]
-    assert "violated: t=1: the policy's memory is stuck: its automaton has no successor of state 0 on {obs}" \
-        in outputs["ltlrl verify runs/exercises/ledge_short"]
+        outputs["ltlrl verify runs/exercises/ledge_safe --surely"]
+    assert outputs["ltlrl verify runs/exercises/ledge_safe --min-probability 0.97"].startswith("certified")
+    short = outputs["ltlrl verify runs/exercises/ledge_short"]
+    assert "violated: P(task and safe) = 0 < 1" in short
+    assert "t=1: the policy's memory is stuck: its automaton has no successor of state 0 on {obs}" in short
     assert (tmp_path / "runs" / "exercises" / "ledge_short.html").stat().st_size > 10_000
 
 

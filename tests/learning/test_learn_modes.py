@@ -18,9 +18,9 @@ from ltlrl.policy import policy_to_json, write_policy
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
-def _verify(scenario, policy):  # type: ignore[no-untyped-def]
+def _verify(scenario, policy, **kw):  # type: ignore[no-untyped-def]
     verify = pytest.importorskip("ltlrl.verify")
-    return verify.verify_policy(scenario, policy)
+    return verify.verify_policy(scenario, policy, **kw)
 
 
 def test_same_seed_same_policy_bytes(tmp_path: Path) -> None:
@@ -135,7 +135,7 @@ def test_slip_check_uses_every_run_semantics() -> None:
     sc = parse_scenario(SLIPPY_LIVE)
     res = learn(sc, config=sc.learning.replace(max_steps=3000), seed=0)
     assert not res.certified and "loop forever" in res.reason
-    assert _verify(sc, res.policy).verdict != "certified"
+    assert _verify(sc, res.policy, notion="surely").verdict != "certified"
 
 
 TRAP = '''
