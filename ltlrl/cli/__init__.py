@@ -281,16 +281,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{where[0]}: error: out of memory: the input is too large for this machine (see the "
               f"limits in docs/reference.md)", file=sys.stderr)
         code = EXIT_BAD_INPUT
-    except Exception as exc:  # anything else is a bug in ltlrl
-        code = _internal_error(where[0], exc, debug)
+    except Exception as exc:  # anything else is a bug in ltlrl ...
+        if _interrupts.count():  # ... unless it is the interrupt, turned into another error by the code it
+            _traceback(exc, debug)  # landed in (an import, a __set_name__, a library's cleanup)
+            code = EXIT_INTERRUPTED
+        else:
+            code = _internal_error(where[0], exc, debug)
     finally:
         logging.getLogger("ltlrl").removeHandler(handler)
     interrupted = _interrupts.finish() if process else _interrupts.count() > 0
+    if interrupted and process:
+        _forget_unhandled_interrupt()
     if interrupted or code == EXIT_INTERRUPTED:  # also an interrupt that something swallowed
         code = _interrupts.exit_code()  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
         if not said:
             _say(f"{where[0]}: {_interrupts.what()}")
     return code
+
+
+def _forget_unhandled_interrupt() -> None:
+    """Keep the exit code ours after an interrupt that landed inside ``exec(str)`` (dataclasses build
+    their methods that way, so it happens during imports).
+
+    CPython marks a ``KeyboardInterrupt`` leaving any ``exec`` of a string as "unhandled" even when it is
+    caught later, and then ends the process by SIGINT (exit status -2, "130" in a shell) instead of with
+    the code ``main`` returned. The mark is cleared at the start of the next ``exec`` of a string, so
+    running an empty one here does exactly that.
+    """
+    exec("None", {})  # a constant string: see the docstring
 
 
 def _bounded(message: str, width: int = 400) -> str:

@@ -167,3 +167,25 @@ def test_an_ignored_signal_stays_ignored(tmp_path: Path) -> None:
     assert proc.returncode == 0, err
     assert "interrupted" not in err and "Traceback" not in err, err
     assert json.loads((out / "run.json").read_text())["interrupted"] is False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupt_inside_exec_keeps_the_exit_code(sig: signal.Signals, tmp_path: Path) -> None:
+    """A signal landing inside ``exec(str)`` (dataclasses build their methods so: it happens during
+    imports) must still give 130/143 under ``python -m``, not a death by SIGINT at exit (CPython marks such
+    an interrupt as unhandled even when ltlrl caught it, and ``-m`` then ends the process by SIGINT)."""
+    (tmp_path / "inject_exec.py").write_text(
+        "import sys, ltlrl.cli.translate as t\n"
+        "def run(args):\n"
+        f"    exec('import os, signal\\nos.kill(os.getpid(), {int(sig)})\\nfor _ in range(10**7): pass')\n"
+        "    return 0\n"
+        "t.run = run\n"
+        "from ltlrl.cli import main\n"
+        "sys.exit(main())\n"
+    )
+    env = {**_env(), "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-m", "inject_exec", "translate", "F a"], capture_output=True,
+                          text=True, env=env, timeout=120, cwd=tmp_path)
+    assert proc.returncode == (130 if sig == signal.SIGINT else 128 + sig), proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        "ltlrl translate: " + ("interrupted" if sig == signal.SIGINT else "terminated (SIGTERM)")]
