@@ -124,6 +124,8 @@ def iter_results(
 def _worker_loop(conn: Connection) -> None:
     """A local worker process: run the specs the driver sends until it sends None."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle: it stops us
+    for sig in (signal.SIGTERM, signal.SIGHUP):  # the driver's terminate(): end at once, quietly (the
+        signal.signal(sig, signal.SIG_DFL)  # forked copy of the command line's handler would raise)
     try:
         while (msg := conn.recv()) is not None:
             i, spec = msg

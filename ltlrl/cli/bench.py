@@ -324,8 +324,11 @@ def execute(
     except KeyboardInterrupt:
         bar.close()
         kept = len(read_rows(results, partial_last_line=True)) if results.exists() else 0
-        print(f"interrupted: {kept} of {len(specs)} runs finished and are kept in {results}; "
-              "run the same command with --resume to do the rest", file=sys.stderr)
+        from ltlrl import _interrupts
+
+        cmd = getattr(args, "command", None) or "bench"
+        print(f"ltlrl {cmd}: {_interrupts.what()}: {kept} of {len(specs)} runs finished and are kept in "
+              f"{results}; run the same command with --resume to do the rest", file=sys.stderr)
         return None, info
     bar.close()
     return rows, info
