@@ -189,3 +189,27 @@ def test_an_interrupt_inside_exec_keeps_the_exit_code(sig: signal.Signals, tmp_p
     assert proc.returncode == (130 if sig == signal.SIGINT else 128 + sig), proc.stderr
     assert proc.stderr.strip().splitlines() == [
         "ltlrl translate: " + ("interrupted" if sig == signal.SIGINT else "terminated (SIGTERM)")]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_sweep_with_workers_stops_in_one_line(sig: signal.Signals, tmp_path: Path) -> None:
+    """SIGTERM/Ctrl-C to ``ltlrl sweep --jobs 2`` once its runs have started: exit 143/130, the finished
+    rows kept, one line and no worker traceback (the workers end by the driver's terminate)."""
+    out = tmp_path / "sweep"
+    proc = subprocess.Popen([sys.executable, "-m", "ltlrl", "sweep",
+                             str(ROOT / "examples" / "sweeps" / "gamma_options.toml"), "--out", str(out),
+                             "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            env=_env())
+    deadline = time.monotonic() + 60
+    while not (out / "meta.json").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.3)  # the workers are importing or running
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the sweep finished before the signal")  # pragma: no cover - a very fast machine
+    assert proc.returncode == (130 if sig == signal.SIGINT else 128 + sig), err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ltlrl sweep: "), err
+    assert (out / "meta.json").is_file() and leftovers(tmp_path) == []
