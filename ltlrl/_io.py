@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
+import gc
 import hashlib
 import json
 import math
@@ -583,7 +584,10 @@ def _reject_constant(name: str) -> Any:
 
 
 def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
+    out = dict(pairs)
+    if len(out) == len(pairs):  # the common case, at C speed
+        return out
+    out = {}
     for k, v in pairs:
         if k in out:
             raise ValueError(f"duplicate key {k!r} in a JSON object")
@@ -609,6 +613,8 @@ def read_json(path: str | os.PathLike[str], *, what: str, max_bytes: int,
     ValueError: ('NaN is not valid JSON (JSON has no NaN or Infinity)', 1, 7)
     """
     text = read_text(path, what=what, max_bytes=max_bytes, error=error)
+    collecting = gc.isenabled()
+    gc.disable()  # JSON has no cycles: the collector's passes over millions of new lists tripled the time
     try:
         return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
@@ -622,6 +628,9 @@ def read_json(path: str | os.PathLike[str], *, what: str, max_bytes: int,
                 line, col = text.count("\n", 0, at) + 1, at - text.rfind("\n", 0, at)
                 raise error(str(exc), line, col) from None
         raise error(str(exc)) from None
+    finally:
+        if collecting:
+            gc.enable()
 
 
 def _size(n: int) -> str:

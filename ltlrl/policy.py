@@ -38,8 +38,9 @@ __all__ = [
 #: The schema version written into (and required from) every policy file.
 SCHEMA = "ltlrl.policy/1"
 
-#: The largest policy file read, in bytes (a policy of a million decisions is about 150 MB).
-MAX_POLICY_BYTES = 256 * 1024 * 1024
+#: The largest policy file read, in bytes: about 500 000 decisions. Reading costs about ten times the file's
+#: size in memory (Python objects), so a refused file stays below 1 GB (issue 13).
+MAX_POLICY_BYTES = 64 * 1024 * 1024
 
 #: A grid cell ``(row, col)``.
 Cell = tuple[int, int]

@@ -52,6 +52,7 @@ class Case:
     absent: tuple[str, ...] = ()  # names under env.tmp (or env.ro/env.full) that must not exist after
     needs: str = ""  # "ro" or "full": the case needs that file system
     group: str = ""  # the class of issue 13 the case belongs to (set from the corpus's headings)
+    slow: bool = False  # seconds, not milliseconds (marked slow in the tests)
 
 
 def scenario(**changes: str) -> str:
@@ -135,6 +136,17 @@ def _sparse(name: str, size: int) -> Callable[[Env], None]:
     def make(e: Env) -> None:
         with open(e / name, "wb") as fh:
             fh.truncate(size)
+
+    return make
+
+
+def _big_policy(name: str, size: int) -> Callable[[Env], None]:
+    """A policy file of about ``size`` bytes of decisions whose last bracket is missing."""
+
+    def make(e: Env) -> None:
+        head = json.dumps({k: v for k, v in TINY_POLICY.items() if k != "decisions"})[:-1]
+        one = json.dumps(TINY_POLICY["decisions"][0])
+        (e / name).write_text(head + ', "decisions": [' + ", ".join([one] * (size // (len(one) + 2))) + "}")
 
     return make
 
@@ -912,7 +924,14 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         "verify-policy-too-large",
         verify_policy("p.json"),
         setup=_sparse("p.json", 300 * 2**20),
-        needles=("p.json", "may have at most 256 MiB"),
+        needles=("p.json", "may have at most 64 MiB"),
+    ),
+    Case(
+        "verify-policy-60mib-broken-at-the-end",  # the costliest refusal: all of it is parsed first
+        verify_policy("p.json"),
+        setup=_big_policy("p.json", 60 * 2**20),
+        needles=("p.json:1:", "not valid JSON"),
+        slow=True,
     ),
     Case(
         "verify-policy-utf16",

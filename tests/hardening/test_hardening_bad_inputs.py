@@ -24,7 +24,8 @@ def _run_case(case: Case, env: Env, capsys: pytest.CaptureFixture[str]) -> tuple
     return code, capsys.readouterr().err
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.slow] if c.slow else [], id=c.id)
+                                  for c in CASES])
 def test_bad_input(
     case: Case, tmp_path: Path, capsys: pytest.CaptureFixture[str], request: pytest.FixtureRequest
 ) -> None:
