@@ -257,7 +257,11 @@ def read_rows(path: str | os.PathLike[str], *, partial_last_line: bool = False) 
     """
     from ltlrl.errors import LtlrlError
 
-    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise LtlrlError(f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start}); "
+                         "expected the results.jsonl rows ltlrl writes") from None
     rows: list[Row] = []
     for n, line in enumerate(lines, start=1):
         if not line.strip():

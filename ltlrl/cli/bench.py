@@ -8,7 +8,7 @@ import json
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -279,6 +279,35 @@ def check_executor_arguments(args: argparse.Namespace) -> None:
         import_ray()
 
 
+@contextlib.contextmanager
+def report_of_read_files(out: Path, *, active: bool = True) -> Iterator[None]:
+    """``--report-only`` renders files read back from ``out``: a value of the wrong shape in them (an
+    edited meta.json or results.jsonl) is bad input (exit 2), not an internal error."""
+    try:
+        yield
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError) as exc:
+        if not active or isinstance(exc, LtlrlError):
+            raise
+        raise LtlrlError(f"--report-only: the results in {out} do not have the shape ltlrl writes "
+                         f"({exc} [{type(exc).__name__}]); were meta.json or results.jsonl edited? (if not, "
+                         "please report this)") from None
+
+
+def read_own_json(path: Path, kind: type) -> Any:
+    """A JSON file ltlrl wrote (meta.json, components.json), read strictly and checked to be ``kind``."""
+    from ltlrl._io import read_json
+
+    def error(message: str, line: int | None = None, column: int | None = None) -> LtlrlError:
+        return LtlrlError(f"--report-only: {path}{'' if line is None else f':{line}:{column}'}: {message}")
+
+    obj = read_json(path, what=f"the {path.name} written by ltlrl", max_bytes=256 * 2**20, error=error)
+    if not isinstance(obj, kind):
+        raise error(f"expected a JSON {'object' if kind is dict else 'array'}, got {type(obj).__name__}")
+    if kind is list and not all(isinstance(x, dict) for x in obj):
+        raise error("expected a JSON array of objects")
+    return obj
+
+
 def execute(
     args: argparse.Namespace,
     specs: Sequence[RunSpec],
@@ -381,12 +410,8 @@ def run(args: argparse.Namespace) -> int:
             )
         try:
             rows = read_rows(results)
-            meta = json.loads((out / "meta.json").read_text()) if (out / "meta.json").exists() else {}
-            comps = (
-                json.loads((out / "components.json").read_text())
-                if (out / "components.json").exists()
-                else []
-            )
+            meta = read_own_json(out / "meta.json", dict) if (out / "meta.json").exists() else {}
+            comps = read_own_json(out / "components.json", list) if (out / "components.json").exists() else []
         except (json.JSONDecodeError, OSError) as exc:
             raise LtlrlError(f"--report-only: cannot read the results in {out}: {exc}") from None
     else:
@@ -454,17 +479,22 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_json(out / "meta.json", meta)
         atomic_write_json(out / "components.json", comps)
 
-    figures = make_figures(rows, img_dir)
-    previous = doc.read_text() if doc.exists() else ""
-    text = render_report(
-        rows,
-        meta=meta,
-        doc_path=doc,
-        img_dir=img_dir,
-        components=comps,
-        reading=extract_reading(previous),
-        figures=figures,
-    )
+    with report_of_read_files(out, active=args.report_only):
+        figures = make_figures(rows, img_dir)
+        try:
+            previous = doc.read_text(encoding="utf-8") if doc.exists() else ""
+        except UnicodeDecodeError:
+            raise LtlrlError(f"--doc {doc}: the existing file is not UTF-8 text (its 'Reading' section is "
+                             "kept when the report is rewritten)") from None
+        text = render_report(
+            rows,
+            meta=meta,
+            doc_path=doc,
+            img_dir=img_dir,
+            components=comps,
+            reading=extract_reading(previous),
+            figures=figures,
+        )
     doc.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(doc, text)
     return print_summary(rows, results, doc, len(figures), img_dir)

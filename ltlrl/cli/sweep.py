@@ -10,7 +10,14 @@ from pathlib import Path
 from typing import Any
 
 from ltlrl.cli._args import output_dir
-from ltlrl.cli.bench import add_executor_arguments, check_executor_arguments, execute, executor_command
+from ltlrl.cli.bench import (
+    add_executor_arguments,
+    check_executor_arguments,
+    execute,
+    executor_command,
+    read_own_json,
+    report_of_read_files,
+)
 from ltlrl.errors import LtlrlError
 
 __all__ = ["add_parser", "run"]
@@ -91,10 +98,11 @@ def run(args: argparse.Namespace) -> int:
             raise LtlrlError(f"--report-only: {out} holds no sweep results (results.jsonl and meta.json)")
         try:
             old_rows = read_rows(results, partial_last_line=True)
-            old_meta = json.loads((out / "meta.json").read_text(encoding="utf-8"))
+            old_meta = read_own_json(out / "meta.json", dict)
         except (json.JSONDecodeError, OSError) as exc:
             raise LtlrlError(f"--report-only: cannot read the results in {out}: {exc}") from None
-        doc, figure = _write_report(old_rows, old_meta, out)
+        with report_of_read_files(out):
+            doc, figure = _write_report(old_rows, old_meta, out)
         return print_summary(old_rows, results, doc, int(figure is not None), out / "img")
 
     sweep = load_sweep(args.sweep)
