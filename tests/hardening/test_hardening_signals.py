@@ -167,3 +167,49 @@ def test_an_ignored_signal_stays_ignored(tmp_path: Path) -> None:
     assert proc.returncode == 0, err
     assert "interrupted" not in err and "Traceback" not in err, err
     assert json.loads((out / "run.json").read_text())["interrupted"] is False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupt_inside_exec_keeps_the_exit_code(sig: signal.Signals, tmp_path: Path) -> None:
+    """A signal landing inside ``exec(str)`` (dataclasses build their methods so: it happens during
+    imports) must still give 130/143 under ``python -m``, not a death by SIGINT at exit (CPython marks such
+    an interrupt as unhandled even when ltlrl caught it, and ``-m`` then ends the process by SIGINT)."""
+    (tmp_path / "inject_exec.py").write_text(
+        "import sys, ltlrl.cli.translate as t\n"
+        "def run(args):\n"
+        f"    exec('import os, signal\\nos.kill(os.getpid(), {int(sig)})\\nfor _ in range(10**7): pass')\n"
+        "    return 0\n"
+        "t.run = run\n"
+        "from ltlrl.cli import main\n"
+        "sys.exit(main())\n"
+    )
+    env = {**_env(), "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-m", "inject_exec", "translate", "F a"], capture_output=True,
+                          text=True, env=env, timeout=120, cwd=tmp_path)
+    assert proc.returncode == (130 if sig == signal.SIGINT else 128 + sig), proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        "ltlrl translate: " + ("interrupted" if sig == signal.SIGINT else "terminated (SIGTERM)")]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_sweep_with_workers_stops_in_one_line(sig: signal.Signals, tmp_path: Path) -> None:
+    """SIGTERM/Ctrl-C to ``ltlrl sweep --jobs 2`` once its runs have started: exit 143/130, the finished
+    rows kept, one line and no worker traceback (the workers end by the driver's terminate)."""
+    out = tmp_path / "sweep"
+    proc = subprocess.Popen([sys.executable, "-m", "ltlrl", "sweep",
+                             str(ROOT / "examples" / "sweeps" / "gamma_options.toml"), "--out", str(out),
+                             "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            env=_env())
+    deadline = time.monotonic() + 60
+    while not (out / "meta.json").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.3)  # the workers are importing or running
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the sweep finished before the signal")  # pragma: no cover - a very fast machine
+    assert proc.returncode == (130 if sig == signal.SIGINT else 128 + sig), err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ltlrl sweep: "), err
+    assert (out / "meta.json").is_file() and leftovers(tmp_path) == []
