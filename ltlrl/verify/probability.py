@@ -240,7 +240,9 @@ def _explore(
 
 def _bottom(matrix: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
     """Component id per node and, per component, whether it is bottom (no edge leaves it)."""
-    n_comp, comp = csgraph.connected_components(matrix, directed=True, connection="strong")
+    canon = matrix.copy()
+    canon.sum_duplicates()  # csgraph may loop forever on a row with a repeated column
+    n_comp, comp = csgraph.connected_components(canon, directed=True, connection="strong")
     coo = matrix.tocoo()
     leaves = comp[coo.row] != comp[coo.col]
     bottom = np.ones(n_comp, dtype=bool)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ltlrl.errors import DependencyNotInstalled
 from ltlrl.ltl import (
+    FALSE,
     And,
     Atom,
     Const,
@@ -30,6 +31,7 @@ from ltlrl.ltl import (
     WeakUntil,
     Xor,
 )
+from ltlrl.ltl.normal import simplify
 from ltlrl.verify.induced import InducedSystem
 
 __all__ = ["induced_to_drn", "storm_available", "storm_probability", "to_prism"]
@@ -64,7 +66,10 @@ def to_prism(f: Formula, known: frozenset[str] | None = None) -> str:
     if isinstance(f, Atom):
         return f'"{f.name}"' if known is None or f.name in known else "false"
     if isinstance(f, Not):
-        return f"(!{to_prism(f.arg, known)})"
+        inner = to_prism(f.arg, known)
+        if inner in ("true", "false"):  # Storm reads "!false" as a label name (and finds none)
+            return "false" if inner == "true" else "true"
+        return f"(!{inner})"
     if isinstance(f, Next):
         return f"(X {to_prism(f.arg, known)})"
     if isinstance(f, Finally):
@@ -92,6 +97,17 @@ def to_prism(f: Formula, known: frozenset[str] | None = None) -> str:
     if isinstance(f, StrongRelease):  # a M b = b U (a & b)
         return f"(({b}) U ({a} & {b}))"
     raise TypeError(f"unknown formula node {type(f).__name__}")  # pragma: no cover
+
+
+def _drop_unknown(f: Formula, known: frozenset[str]) -> Formula:
+    """``f`` with the atoms no state carries replaced by ``false``."""
+    if isinstance(f, Atom):
+        return f if f.name in known else FALSE
+    if isinstance(f, Const):
+        return f
+    if hasattr(f, "arg"):
+        return type(f)(_drop_unknown(f.arg, known))  # type: ignore[call-arg]
+    return type(f)(_drop_unknown(f.left, known), _drop_unknown(f.right, known))  # type: ignore[call-arg, attr-defined]
 
 
 def induced_to_drn(system: InducedSystem) -> str:
@@ -177,6 +193,11 @@ def storm_probability(
         Path(drn_path).write_text(text, encoding="utf-8")
         model = stormpy.build_model_from_drn(str(drn_path))
     known = frozenset(model.labeling.get_labels())
-    props = stormpy.parse_properties(f"P=? [ {to_prism(formula, known)} ]")
+    # Storm names propositional subformulas by their text and cannot evaluate ones holding constants
+    # ("!false" is read as a label): fold the constants away first (equivalence-preserving)
+    folded = simplify(_drop_unknown(formula, known))
+    if isinstance(folded, Const):
+        return 1.0 if folded.value else 0.0
+    props = stormpy.parse_properties(f"P=? [ {to_prism(folded, known)} ]")
     result = stormpy.model_checking(model, props[0])
     return float(result.get_value(0) if hasattr(result, "get_value") else result.at(0))
