@@ -84,7 +84,8 @@ def add_parser(subparsers: Any) -> None:
         metavar="FILE",
         type=output_file,
         help="draw the product with the automaton of φ (of ¬φ for a task violation) to FILE: the run "
-        "highlighted, ✗ where it fails (.svg, .png, .pdf or .dot; needs Graphviz for images)",
+        "highlighted, ✗ where it fails; with slip > 0 (unless --surely) the induced Markov chain, edge "
+        "probabilities, bottom components coloured (.svg, .png, .pdf or .dot; needs Graphviz for images)",
     )
     p.add_argument(
         "--plan-png",
@@ -206,7 +207,12 @@ def run(args: argparse.Namespace) -> int:
         from ltlrl.render.graphviz import render_dot
         from ltlrl.render.pictures import product_dot
 
-        dot = product_dot(cert)  # the picture the docs show (ltlrl.render.pictures)
+        if cert.deterministic or cert.notion == "surely":
+            dot = product_dot(cert)  # the picture the docs show (ltlrl.render.pictures)
+        else:  # a Markov chain judged by its probability: the chain, its bottom components coloured
+            from ltlrl.verify.dot import chain_to_dot
+
+            dot = chain_to_dot(cert)
         if args.dot:
             from ltlrl._io import atomic_write_text
 

@@ -20,10 +20,12 @@ from ltlrl.automata.levels import progress_levels
 from ltlrl.verify.certificate import Certificate, Step
 
 __all__ = [
+    "MAX_CHAIN_NODES",
     "MAX_PRODUCT_NODES",
     "PRODUCT_ROW",
     "certificate_automaton",
     "certificate_to_dot",
+    "chain_to_dot",
     "run_nodes",
     "short_reason",
 ]
@@ -361,3 +363,112 @@ def _label(system: object, x: int, x2: int) -> int:
         if w == x2:
             return int(bits)
     return 0
+
+
+#: Induced chains above this many states are drawn truncated (the highlighted run first, then
+#: breadth-first order), with a "…" node standing for the rest.
+MAX_CHAIN_NODES = 30
+
+_FILL_GOOD = "#CCEBDD"  # light bluish green: a bottom component where the task holds with probability 1
+_FILL_BAD = "#F6D2BD"  # light vermillion: one where it fails with probability 1
+_FILL_MIXED = "#E6E6E6"  # grey: it depends on what happened before
+
+
+def chain_to_dot(cert: Certificate, *, max_nodes: int = MAX_CHAIN_NODES, title: str | None = None) -> str:
+    """The induced Markov chain of ``cert`` as DOT text: edges with probabilities, bottom components coloured.
+
+    A state reads one line per robot and ``m=…`` (the policy's memory). Edges carry their probability and
+    the letter read (when not empty). The chain's bottom strongly connected components are filled
+    bluish green when the task and the invariants hold there with probability 1, vermillion when they
+    fail with probability 1, grey when it depends on the run before (a formula that is not
+    prefix-independent). The most probable violating run (the counterexample of a probabilistic verdict)
+    is drawn in vermillion. A chain of more than ``max_nodes`` states is truncated: the run first, then
+    breadth-first order, the rest stands behind one "…" node. Deterministic output.
+
+    Examples
+    --------
+    >>> from ltlrl.verify.check import _doctest_certificate
+    >>> dot = chain_to_dot(_doctest_certificate())
+    >>> dot.startswith("digraph chain {") and 'label="1"' in dot
+    True
+    """
+    if cert._views is None:
+        raise ValueError("this certificate holds no chain (it was read back from JSON); re-run the verifier")
+    if max_nodes < 1:
+        raise ValueError(f"max_nodes must be at least 1, got {max_nodes}")
+    from ltlrl._graphs import scc_ids
+
+    system = cert._views["system"]
+    world = system.world
+    n = system.n_states
+    solved = (cert._views.get("probability") or {}).get("both")
+    classes = solved.chain_classes(n).tolist() if solved is not None else [-1] * n
+    adj = [[w for w, _b, _p in s] for s in system.succ]
+    comp = scc_ids(adj)
+    bottom = {c: True for c in comp}
+    for v, out in enumerate(adj):
+        for w in out:
+            if comp[w] != comp[v]:
+                bottom[comp[v]] = False
+    verdict_of: dict[int, int] = {}
+    for v in range(n):
+        if bottom[comp[v]]:
+            c = comp[v]
+            verdict_of[c] = classes[v] if c not in verdict_of or verdict_of[c] == classes[v] else -1
+    cex = cert.counterexample
+    run: list[int] = []
+    if cex is not None and cex.probability is not None:
+        run = run_nodes(system, cex.steps)
+    drawn = list(dict.fromkeys([*run, *range(n)]))[: max(max_nodes, len(run))]
+    on = set(drawn)
+    run_edges = set(itertools.pairwise(run))
+    pr = cert.probability
+    head = title if title is not None else (
+        f"{cert.formula}  —  {cert.verdict}" + (f", P(task and safe) = {pr['both']:.6g}" if pr else ""))
+    legend = [f'<font color="{CYCLE}">■ bottom: holds with probability 1</font>',
+              f'<font color="{VIOLATION}">■ bottom: fails with probability 1</font>']
+    if run:
+        legend.append(f'<font color="{VIOLATION}">━━ most probable violating run</font>')
+    hidden = f"<br/>the chain has {n} states: {len(drawn)} are drawn" if n > len(drawn) else ""
+    lines = [
+        "digraph chain {",
+        "  rankdir=LR",
+        f'  node [shape=ellipse, fontname="{FONT}", fontsize=10]',
+        f'  edge [fontname="{FONT}", fontsize=9]',
+        f'  fontname="{FONT}"',
+        f'  label=<<b>{_html(head)}</b><br/><font point-size="10">{"   ".join(legend)}<br/>'
+        f"m: the policy's memory; edges: probability, letter read{hidden}</font><br/>>",
+        "  labelloc=t",
+        '  I [label="", style=invis, width=0]',
+        "  I -> s0",
+    ]
+    for v in drawn:
+        rows = [f"{name} ({r},{c})" for name, (r, c) in
+                zip(world.agent_names, world.positions(system.cells[v]), strict=True)]
+        rows.append(f"m={system.memory[v]}")
+        attrs = [f'label="{_esc(chr(10).join(rows))}"']
+        if bottom[comp[v]]:
+            fill = {1: _FILL_GOOD, 0: _FILL_BAD}.get(verdict_of[comp[v]], _FILL_MIXED)
+            attrs.append(f'style=filled, fillcolor="{fill}"')
+        if v in run:
+            attrs.append(f'penwidth=2.5, color="{VIOLATION}"')
+        lines.append(f"  s{v} [{', '.join(attrs)}]")
+    more = False
+    for v in drawn:
+        for w, bits, p in system.succ[v]:
+            if w not in on:
+                more = True
+                continue
+            letter = world.label_set(bits)
+            text = f"{p:.3g}" + (f" {letter_text(letter)}" if letter else "")
+            attrs = [f'label="{_esc(text)}"']
+            if (v, w) in run_edges:
+                attrs.append(f'penwidth=2.5, color="{VIOLATION}", fontcolor="{VIOLATION}"')
+            lines.append(f"  s{v} -> s{w} [{', '.join(attrs)}]")
+    if more:
+        lines.append('  more [label="…", shape=plaintext]')
+        for v in drawn:
+            if any(w not in on for w, _b, _p in system.succ[v]):
+                lines.append(f"  s{v} -> more [style=dashed]")
+    lines.append("}")
+    return "\n".join(lines) + "\n"

@@ -159,6 +159,28 @@ class Solved:
     _product: _Product | None = field(default=None, repr=False)
     _accepting_bscc: np.ndarray | None = field(default=None, repr=False)
     _zero: np.ndarray | None = field(default=None, repr=False)
+    _one: np.ndarray | None = field(default=None, repr=False)
+
+    def chain_classes(self, n: int) -> np.ndarray:
+        """Per induced state (``0 .. n-1``): 1 when every product node over it has probability 1, 0 when
+        every one has probability 0, -1 otherwise or when none is reachable (the picture's colours)."""
+        out = np.full(n, -1, dtype=np.int64)
+        prod = self._product
+        if prod is None or self._zero is None or self._one is None:
+            return out
+        real = prod.xs < n
+        xs = prod.xs[real]
+        zero = self._zero[: len(prod.xs)][real]
+        one = self._one[: len(prod.xs)][real]
+        seen = np.zeros(n, dtype=bool)
+        all_zero = np.ones(n, dtype=bool)
+        all_one = np.ones(n, dtype=bool)
+        seen[xs] = True
+        np.logical_and.at(all_zero, xs, zero)
+        np.logical_and.at(all_one, xs, one)
+        out[seen & all_one] = 1
+        out[seen & all_zero] = 0
+        return out
 
 
 def _letter_classes(chain: Chain, aut: BuchiAutomaton) -> tuple[np.ndarray, list[int]]:
@@ -313,16 +335,16 @@ def _exact(matrix: sp.csr_matrix, maybe: np.ndarray, one: np.ndarray, start: int
 
 def _reach(
     prod: _Product, target: np.ndarray, start: int, *, exact_max: int
-) -> tuple[float, Fraction | None, str, float, int, np.ndarray]:
+) -> tuple[float, Fraction | None, str, float, int, np.ndarray, np.ndarray]:
     """P(reach ``target``) from ``start``: Prob0/Prob1 by graph analysis, then a sparse solve."""
     mt = prod.matrix.T.tocsr()
     can = _backward(mt, target)
     zero = ~can
     one = ~_backward(mt, zero)
     if zero[start]:
-        return 0.0, Fraction(0), "zero", 0.0, 0, zero
+        return 0.0, Fraction(0), "zero", 0.0, 0, zero, one
     if one[start]:
-        return 1.0, Fraction(1), "one", 0.0, 0, zero
+        return 1.0, Fraction(1), "one", 0.0, 0, zero, one
     maybe = ~(zero | one)
     idx = np.flatnonzero(maybe)
     sub = prod.matrix[idx]
@@ -351,7 +373,7 @@ def _reach(
                 f"the probability solved in floats ({value!r}) and in exact rationals "
                 f"({exact}) differ by more than {TOLERANCE:g}"
             )
-    return value, exact, "between", res, len(idx), zero
+    return value, exact, "between", res, len(idx), zero, one
 
 
 def _table(
@@ -487,7 +509,7 @@ def formula_probability(
             used += ", forced"
     target = acc[comp] & bottom[comp]
     target[prod.dead] = False
-    value, exact, qual, res, unknowns, zero = _reach(prod, target, 0, exact_max=exact_max)
+    value, exact, qual, res, unknowns, zero, one = _reach(prod, target, 0, exact_max=exact_max)
     return Solved(
         value=value,
         exact=exact,
@@ -501,6 +523,7 @@ def formula_probability(
         _product=prod,
         _accepting_bscc=target,
         _zero=zero,
+        _one=one,
     )
 
 

@@ -201,3 +201,25 @@ def test_library_refuses_bad_notions() -> None:
     ):
         with pytest.raises(LtlrlError):
             verify_policy(sc, pol, **kwargs)  # type: ignore[arg-type]
+
+
+def test_cli_draws_the_chain(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    out = tmp_path / "chain.dot"
+    assert main(["verify", str(CASES / "ledge_slip_likely"), "-o", str(out)]) == 1
+    dot = out.read_text(encoding="utf-8")
+    assert dot.startswith("digraph chain {") and 'label="0.925 {goal}"' in dot
+    assert "most probable violating run" in dot and "P(task and safe) = 0.972992" in dot
+    big = tmp_path / "big.dot"
+    assert main(["verify", *RA, "-o", str(big)]) == 1
+    text = big.read_text(encoding="utf-8")
+    assert "the chain has 97 states: 30 are drawn" in text and 'more [label="…"' in text
+    from ltlrl.verify.dot import chain_to_dot
+
+    sc = load_scenario(EXAMPLES / "slippery_reach_avoid.toml")
+    cert = verify_policy(sc, read_policy(EXAMPLES / "policies" / "slippery_reach_avoid.json"))
+    full = chain_to_dot(cert, max_nodes=200)
+    assert "#CCEBDD" in full  # the bottom component after the goal: the task holds with probability 1
+    capsys.readouterr()
+    surely = tmp_path / "product.dot"
+    assert main(["verify", *RA, "--surely", "-o", str(surely)]) == 1
+    assert surely.read_text(encoding="utf-8").startswith("digraph product {")
