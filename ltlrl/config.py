@@ -21,8 +21,9 @@ SHAPINGS = ("potential", "paper", "none")
 #: How the behaviour policy breaks ties between equally valued joint options.
 TIE_BREAKS = ("auto", "first", "random", "options")
 
-#: What the learner optimises: the plan cost (undiscounted, slip 0), discounted return, or auto.
-OBJECTIVES = ("auto", "cost", "discounted")
+#: What the learner optimises: the plan cost (undiscounted, slip 0), the probability of the task (slip > 0),
+#: the paper's discounted return, or auto.
+OBJECTIVES = ("auto", "cost", "probability", "discounted")
 
 #: The cost objective's optimistic start: per-agent distances, the automaton's distances, or none.
 HEURISTICS = ("distance", "automaton", "none")
@@ -72,8 +73,10 @@ class LearnConfig:
         from an optimistic start that is a proven lower bound, so the learner can stop with a proof of
         optimality (docs/learning.md, "The cost objective"); deterministic scenarios only. ``"discounted"``:
         the discounted return of the LCgMQL paper (accepting rewards, step costs, shaping, ``gamma``);
-        the only choice with ``slip > 0``. ``"auto"`` (the default): cost when ``slip = 0``, else
-        discounted.
+        ``"probability"``: the probability that the task holds and no forbidden proposition ever does,
+        maximised by model-based learning on the product with a limit-deterministic automaton, checked
+        exactly on the true model (docs/learning.md, "Learning under slip"). ``"auto"`` (the default):
+        cost when ``slip = 0``, else probability.
     heuristic : str
         The cost objective's optimistic start (its shaping potential): ``"distance"`` (per-agent shortest
         paths through the product, ignoring the other agents; the default), ``"automaton"`` (the
@@ -175,6 +178,9 @@ class LearnConfig:
     optimal_budget : int
         ``ltlrl learn`` records the exact planner's optimal plan cost in ``run.json`` when the explicit
         product has at most this many states (about 5 bytes each; 0 turns it off).
+    min_probability : float or None
+        Probability objective: the learner's check passes when the exact probability of the learned
+        policy is at least this (in [0, 1]); None (the default): when it is positive.
     optimal_seconds : float or None
         The optimum is recorded only when the planner finds it within this many CPU seconds (None: no
         time limit; 0 turns it off). When it is skipped, run.json says why and records a proven lower
@@ -212,6 +218,7 @@ class LearnConfig:
     check_max_states: int = 200_000
     optimal_budget: int = 100_000_000
     optimal_seconds: float | None = 10.0
+    min_probability: float | None = None
 
     def __post_init__(self) -> None:
         problems = self.problems()
@@ -266,6 +273,8 @@ class LearnConfig:
             v = getattr(self, name)
             if v is not None and v < 1:
                 out.append(f"{name} must be a positive integer, got {v}")
+        if self.min_probability is not None and not 0.0 <= self.min_probability <= 1.0:
+            out.append(f"min_probability must be in [0, 1], got {self.min_probability}")
         if self.optimal_budget < 0:
             out.append(f"optimal_budget must be a non-negative integer, got {self.optimal_budget}")
         if self.update_every * self.batch_size > _MAX_BATCH:

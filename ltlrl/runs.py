@@ -123,6 +123,36 @@ def optimum_fields(scenario: Any, config: Any, plan_cost: tuple[int, int] | None
     return out
 
 
+def probability_fields(scenario: Any, config: Any) -> dict[str, Any]:
+    """run.json's optimum fields for the probability objective: ``optimal_probability`` (the slippery
+    planner's ``Pmax``, or null) and ``optimum`` (``{"status", "reason", "seconds"}``)."""
+    import time
+
+    out: dict[str, Any] = {"optimal_cost": None, "optimal_probability": None}
+    if config.optimal_budget <= 0 or config.optimal_seconds == 0:
+        out["optimum"] = {"status": "off", "seconds": 0.0,
+                          "reason": "turned off (optimal_budget = 0 or optimal_seconds = 0)"}
+        return out
+    from ltlrl.plan import optimal_probability
+
+    t0 = time.process_time()
+    try:
+        p = optimal_probability(scenario, budget_states=config.optimal_budget)
+    except (LtlrlError, MemoryError) as exc:
+        out["optimum"] = {"status": "error", "reason": str(exc), "seconds": 0.0}
+        return out
+    seconds = round(time.process_time() - t0, 4)
+    if p is None:
+        out["optimum"] = {"status": "too large", "seconds": seconds,
+                          "reason": "the product is over the budget (optimal_budget)"}
+        return out
+    out["optimal_probability"] = p
+    out["optimum"] = {"status": "optimal" if p > 0 else "infeasible", "seconds": seconds,
+                      "reason": "" if p > 0 else "Pmax = 0: no policy satisfies the task with positive "
+                                                 "probability"}
+    return out
+
+
 def run_json(scenario: Any, result: LearnResult, *, optimal: tuple[int, int] | None = None,
              files: list[str] | None = None, optimum: dict[str, Any] | None = None) -> dict[str, Any]:
     """The content of run.json (schema ``ltlrl.run/1``, documented in docs/learning.md).
@@ -166,6 +196,10 @@ def run_json(scenario: Any, result: LearnResult, *, optimal: tuple[int, int] | N
         "files": files or [],
         "finished_at": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
     }
+    if result.probability is not None:
+        out["probability"] = result.probability
+        out["slip"] = scenario.slip
+        out["probability_check"] = result.slip_info
     if optimum is not None:
         out.update(optimum)
     return out
@@ -284,8 +318,16 @@ def _draw_plan(tmp: Path, scenario: Any, result: LearnResult) -> list[str]:
     cost = result.plan_cost
     title = (f"{scenario.name}: learned plan" +
              (f" (prefix {cost[0]}, cycle {cost[1]})" if cost is not None else ""))
+    marks: list[Any] = []
+    if result.probability is not None:
+        from ltlrl.render.grid import slip_marks
+
+        world = GridWorld.from_scenario(scenario, use_options=False)
+        title = f"{scenario.name}: learned policy, most likely run (P = {result.probability:.4g})"
+        marks = slip_marks(result.slip_info.get("risk", ()))
     try:
-        draw_plan(world, result.plan_steps, tmp / "plan.png", title=title, loop_start=result.plan_loop_start)
+        draw_plan(world, result.plan_steps, tmp / "plan.png", title=title, loop_start=result.plan_loop_start,
+                  marks=marks)
     except ImportError as exc:
         log.warning("plan.png skipped: %s", exc)
         return []
@@ -375,8 +417,12 @@ def write_run(run_dir: str | os.PathLike[str], scenario: Any, result: LearnResul
             files += _optional("curve.png", lambda: _draw_curve(tmp, scenario, result), state) or []
             files += _optional("plan.png", lambda: _draw_plan(tmp, scenario, result), state) or []
         off = {"optimal_cost": None, "optimum": {"status": "off", "reason": "not asked", "seconds": 0.0}}
-        opt = _optional("the optimal cost", lambda: optimum_fields(scenario, result.config, result.plan_cost),
-                        state) if optimal else off
+        if result.probability is not None:
+            opt = _optional("the maximal probability", lambda: probability_fields(scenario, result.config),
+                            state) if optimal else {**off, "optimal_probability": None}
+        else:
+            opt = _optional("the optimal cost", lambda: optimum_fields(
+                scenario, result.config, result.plan_cost), state) if optimal else off
         if opt is None:  # interrupted (or failed) before or while the planner ran
             opt = {"optimal_cost": None, "optimum": {"status": "off", "seconds": 0.0,
                                                      "reason": "skipped: interrupted" if state["interrupted"]

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ltlrl import _interrupts
-from ltlrl.cli._args import bounded_int, default_max_memory, memory_size
+from ltlrl.cli._args import bounded_int, default_max_memory, memory_size, probability
 from ltlrl.config import HEURISTICS, MAX_STEPS, OBJECTIVES, SHAPINGS
 
 __all__ = ["ProgressBar", "add_parser", "run"]
@@ -37,7 +37,10 @@ def add_parser(subparsers: Any) -> None:
                      "with joint options, replay and shaping. By default (slip 0) it learns the plan cost "
                      "from an optimistic lower bound and stops when the checked plan's cost equals the "
                      "learned bound (proven optimal), when no better plan was found for a while, or when "
-                     "the budget runs out; it returns the best checked plan. "
+                     "the budget runs out; it returns the best checked plan. With slip > 0 it maximises "
+                     "the probability that the task holds and no forbidden proposition ever does (a "
+                     "model-based learner on the product with a limit-deterministic automaton) and checks "
+                     "the learned policy's exact probability on the true model. "
                      "Writes RUN_DIR/{scenario.toml, policy.json, run.json, curve.png, plan.png}. Exit 0 "
                      "with a checked plan, 1 when the budget ran out without one, 2 on bad input, 130 when "
                      "interrupted (Ctrl-C stops learning and still saves the current policy; pictures "
@@ -52,8 +55,12 @@ def add_parser(subparsers: Any) -> None:
                    help="budget of environment steps when stopping early (default: the scenario's "
                         "[learning] max_steps)")
     p.add_argument("--objective", choices=OBJECTIVES, default=None,
-                   help="what is learned: the plan cost (cost, needs slip 0), the paper's discounted return "
-                        "(discounted), or auto (default: the scenario's, else auto = cost when slip is 0)")
+                   help="what is learned: the plan cost (cost, needs slip 0), the probability of the task "
+                        "(probability), the paper's discounted return (discounted), or auto (default: the "
+                        "scenario's, else auto = cost when slip is 0, probability otherwise)")
+    p.add_argument("--min-probability", type=probability, default=None, metavar="P",
+                   help="probability objective: the check passes (exit 0) only when the learned policy's "
+                        "exact probability is at least P in [0, 1] (default: when it is positive)")
     p.add_argument("--heuristic", choices=HEURISTICS, default=None,
                    help="the cost objective's optimistic start (default: the scenario's, else distance)")
     p.add_argument("--shaping", choices=SHAPINGS, default=None,
@@ -126,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
             changes[name] = getattr(args, name)
     if args.use_options is not None:
         changes["use_options"] = args.use_options
+    if args.min_probability is not None:
+        changes["min_probability"] = args.min_probability
     try:
         config = scenario.learning.replace(**changes)
     except ValueError as exc:
@@ -182,7 +191,9 @@ def _summary(scenario: Any, result: Any, run_dir: Path, seconds: float, *, inter
 
     st = result.stats
     status = ("interrupted" if interrupted else
-              "plan passes the learner's check" if result.certified else "no checked plan within the budget")
+              "plan passes the learner's check" if result.certified else
+              "the learned policy does not pass the learner's check" if result.probability is not None else
+              "no checked plan within the budget")
     print(f"{scenario.name}: {status}")
     print(f"  {st.env_steps:,} env steps, {st.updates:,} replayed updates, {st.episodes:,} episodes, "
           f"{st.wall_seconds:.2f} s ({st.steps_per_second:,.0f} steps/s)")
@@ -198,6 +209,10 @@ def _summary(scenario: Any, result: Any, run_dir: Path, seconds: float, *, inter
                 gap = (pre + cyc) / result.lower_bound - 1 if result.lower_bound > 0 else float("inf")
                 print(f"  learned lower bound: {result.lower_bound} (the plan is at most {gap:.0%} above the "
                       f"optimum)")
+    if result.probability is not None:
+        info = result.slip_info
+        print(f"  probability of the task (exact, true model): {result.probability:.6g}; the learner's "
+              f"estimated model says {info.get('model_probability', 0.0):.6g}")
     if result.stop_reason:
         print(f"  stopped: {result.stop_reason}")
     try:
@@ -206,6 +221,15 @@ def _summary(scenario: Any, result: Any, run_dir: Path, seconds: float, *, inter
         info = {}
     opt = info.get("optimal_cost")
     why = info.get("optimum") or {}
+    if result.probability is not None and info.get("optimal_probability") is not None:
+        pmax = info["optimal_probability"]
+        print(f"  maximal probability (exact planner): Pmax = {pmax:.6g}; learned / Pmax = "
+              f"{result.probability / pmax:.4f}" if pmax > 0 else "  maximal probability (exact planner): "
+              "Pmax = 0: no policy satisfies the task with positive probability")
+        threshold = result.config.min_probability
+        if threshold is not None and pmax < threshold:
+            print(f"  infeasible: --min-probability {threshold:g} is above Pmax = {pmax:.6g}: no policy "
+                  f"reaches it")
     if opt is not None:
         print(f"  optimal cost (exact planner): prefix {opt['prefix']} + cycle {opt['cycle']} = "
               f"{opt['prefix'] + opt['cycle']} steps")

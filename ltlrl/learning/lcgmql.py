@@ -153,6 +153,13 @@ class LearnResult:
         Environment steps when the returned plan was found.
     bound_history : tuple of (int, int)
         Cost objective: ``(environment step, learned lower bound)`` whenever the bound rose.
+    probability : float or None
+        Probability objective: the exact probability (on the true model, by the learner's own check) that
+        the returned policy satisfies the task and never a forbidden proposition.
+    slip_info : dict
+        Probability objective: the estimated model's probability of the policy, the threshold, the rounds,
+        the estimated slip model, and the steps of the most likely run where a slip can make success
+        impossible (``risk``).
     """
 
     policy: Policy
@@ -176,10 +183,14 @@ class LearnResult:
     stop_reason: str = ""
     plan_env_step: int | None = None
     bound_history: tuple[tuple[int, int], ...] = ()
+    probability: float | None = None
+    slip_info: dict[str, Any] = field(default_factory=dict)
 
     def __repr__(self) -> str:
         st = self.stats
         verdict = "plan passes the check" if self.certified else f"no checked plan ({self.reason})"
+        if self.probability is not None:
+            verdict += f", P = {self.probability:.6g}"
         cost = f", cost {self.plan_cost[0]} + {self.plan_cost[1]}" if self.plan_cost else ""
         return (f"<LearnResult: {verdict}{cost}; {st.env_steps:,} env steps, {st.episodes} episodes, "
                 f"seed {self.seed}>")
@@ -720,20 +731,26 @@ def resolved_objective(config: LearnConfig, slip: float) -> str:
     Examples
     --------
     >>> resolved_objective(LearnConfig(), 0.0), resolved_objective(LearnConfig(), 0.1)
-    ('cost', 'discounted')
+    ('cost', 'probability')
     """
     obj = config.objective
     if obj == "auto":
-        obj = "cost" if slip == 0.0 else "discounted"
+        obj = "cost" if slip == 0.0 else "probability"
     if obj == "cost" and slip > 0.0:
         raise LtlrlError(f"objective 'cost' needs a deterministic scenario (slip = 0), got slip = {slip}; "
                          f"use objective = 'discounted' (or 'auto')")
-    if obj == "discounted" and config.tie_break == "options":
-        raise LtlrlError("tie_break 'options' belongs to the cost objective; the discounted objective breaks "
-                         "ties 'first', 'random' or 'auto'")
-    if obj == "discounted" and config.replay == "sweep":
-        raise LtlrlError("replay 'sweep' (prioritised sweeping) belongs to the cost objective; the "
-                         "discounted objective replays 'uniform' (or 'none')")
+    if obj != "cost" and config.tie_break == "options":
+        raise LtlrlError(f"tie_break 'options' belongs to the cost objective; the {obj} objective breaks "
+                         f"ties 'first', 'random' or 'auto'")
+    if obj != "cost" and config.replay == "sweep":
+        raise LtlrlError(f"replay 'sweep' (prioritised sweeping) belongs to the cost objective; the "
+                         f"{obj} objective replays 'uniform' (or 'none')")
+    if obj != "probability" and config.min_probability is not None:
+        raise LtlrlError(f"min_probability belongs to the probability objective (slip > 0 or objective = "
+                         f"'probability'), not to the {obj} objective")
+    if slip >= 1.0:
+        raise LtlrlError(f"slip = {slip}: learning needs a slip probability in [0, 1) (with slip 1 every "
+                         f"move is random and no policy has any influence)")
     return obj
 
 
@@ -834,8 +851,10 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
     cfg = config if config is not None else scenario.learning
     anytime = Anytime()
     rng = make_rng(seed)
+    objective = resolved_objective(cfg, scenario.slip)
+    if objective == "probability":
+        return _learn_probability(scenario, cfg, rng, seed, anytime, callback)
     world = GridWorld.from_scenario(scenario, use_options=cfg.use_options)
-    objective = resolved_objective(cfg, world.slip)
     aut = translate(scenario.formula)
     model = compile_model(world, aut)
     curve_log = CurveLog()
@@ -869,3 +888,66 @@ def learn(scenario: Any, *, config: LearnConfig | None = None, seed: int | np.ra
                        history=tuple(anytime.history), lower_bound=bound, proven_optimal=proven,
                        stop_reason=run.stop, plan_env_step=anytime.best_step,
                        bound_history=tuple(anytime.bounds))
+
+
+def _learn_probability(scenario: Any, cfg: LearnConfig, rng: np.random.Generator,
+                       seed: int | np.random.Generator | None, anytime: Anytime,
+                       callback: Callable[[LearnProgress], None] | None) -> LearnResult:
+    """The probability objective (:mod:`ltlrl.learning._slip`)."""
+    from ltlrl.automata import to_semi_deterministic, translate
+    from ltlrl.envs import GridWorld
+    from ltlrl.learning._slip import likely_run, make_policy, objective_formula, run_probability
+
+    world = GridWorld.from_scenario(scenario, use_options=False)
+    forbidden = tuple(scenario.forbidden)
+    aut = to_semi_deterministic(translate(objective_formula(scenario.formula, forbidden)))
+    fixed = cfg.fixed_steps
+    budget = fixed if fixed is not None else cfg.max_steps
+
+    def progress(step: int, total: int, p: float) -> None:
+        if callback is not None:
+            callback(LearnProgress(step, total, 0, 0, 0, time.perf_counter() - anytime.t0, p > 0.0))
+
+    out = run_probability(world, aut, forbidden=forbidden, budget=budget, fixed=fixed is not None,
+                          episode_length=200 if cfg.episode_length is None else cfg.episode_length,
+                          epsilon=cfg.epsilon, rng=rng, progress=progress)
+    threshold = cfg.min_probability
+    p = out.probability
+    if threshold is None:
+        certified = p > 0.0
+        reason = "" if certified else "the learned policy satisfies the task with probability 0"
+    else:
+        certified = p >= threshold
+        reason = "" if certified else (f"the learned policy's exact probability {p:.6g} is below the "
+                                       f"required minimum {threshold:g}")
+    seed_v = _seed_value(seed)
+    with _interrupts.deferred():
+        steps, loop, risk = likely_run(out)
+        policy = make_policy(out, scenario_sha256=scenario.sha256, formula=scenario.task,
+                             meta={"source": "ltlrl learn", "seed": seed_v, "env_steps": out.steps,
+                                   "certified_by_learner": certified, "objective": "maximal probability",
+                                   "probability": p, "slip": world.slip})
+    wall = time.perf_counter() - anytime.t0
+    stats = LearnStats(env_steps=out.steps, updates=0, episodes=out.episodes, wall_seconds=wall,
+                       checks=out.rounds, rejected=0, product_states=out.tables.n,
+                       q_bytes=int(out.tables.cand.nbytes), cpu_seconds=time.process_time() - anytime.c0)
+    curve = Curve(np.array(out.returns, dtype=np.float64), np.zeros(len(out.returns), dtype=np.int64),
+                  np.array(out.ep_accepting, dtype=np.int64), np.array(out.ep_steps, dtype=np.int64),
+                  np.array(out.ep_end, dtype=np.int64), 0)
+    history = tuple(Improvement(h["env_step"], h["seconds"], h["seconds"], None, None)
+                    for h in out.history[:1])
+    info = {"method": "model-based: estimated slip model, policy iteration on the accepting-visit reward, "
+                      "exact check on the true model",
+            "probability": p, "model_probability": out.model_probability, "min_probability": threshold,
+            "rounds": out.history, "estimated_slip_model": out.theta.round(6).tolist(),
+            "chain_states": int(out.reached.shape[0]), "residual": out.residual, "risk": risk,
+            "automaton_states": aut.n_states}
+    model = {"agents": world.n_agents, "cells": world.n_cells, "joint_states": world.n_joint,
+             "automaton_states": aut.n_states, "product_states": out.tables.n,
+             "options_per_agent": [5] * world.n_agents}
+    return LearnResult(policy=policy, certified=certified, reason=reason, stats=stats, curve=curve,
+                       first_certified_step=out.best_step if certified else None,
+                       first_certified_seconds=None, plan_cost=None, plan_steps=steps, plan_loop_start=loop,
+                       interrupted=out.interrupted, config=cfg, seed=seed_v, model=model,
+                       objective="probability", history=history, stop_reason=out.stop,
+                       plan_env_step=out.best_step, probability=p, slip_info=info)

@@ -45,6 +45,7 @@ __all__ = [
     "plan_figure",
     "region_legend",
     "scenario_figure",
+    "slip_marks",
     "to_ascii",
 ]
 
@@ -84,6 +85,30 @@ class CellMark:
     note: str = ""
     colour: str = VIOLATION
     legend: str = "✗ where the run fails"
+
+
+#: The colour of the cells where a slip can make success impossible.
+SLIP_RISK = "#d98c00"
+
+
+def slip_marks(risk: Sequence[Mapping[str, Any]]) -> list[CellMark]:
+    """Marks ``⚠`` on the cells of a slippery policy's most likely run where a slip can make success
+    impossible (the ``risk`` entries of the slippery planner or learner: ``{"t", "p_fail", "cells"}``);
+    a cell met several times keeps its largest risk.
+
+    Examples
+    --------
+    >>> [(m.cell, m.note) for m in slip_marks([{"t": 3, "p_fail": 0.025, "cells": [[1, 2]]}])]
+    [((1, 2), 'slip 2.5%')]
+    """
+    worst: dict[tuple[int, int], float] = {}
+    for r in risk:
+        for c in r.get("cells", ()):
+            cell = (int(c[0]), int(c[1]))
+            worst[cell] = max(worst.get(cell, 0.0), float(r.get("p_fail", 0.0)))
+    return [CellMark(cell, symbol="⚠", note=f"slip {100 * p:.2g}%", colour=SLIP_RISK,
+                     legend="a slip here can make success impossible")
+            for cell, p in sorted(worst.items())]
 
 
 def option_kind(name: str | None) -> str:

@@ -23,7 +23,7 @@ def test_every_field_is_documented() -> None:
     ({"update_every": 0}, "update_every"), ({"shaping": "potentail"}, "shaping"),
     ({"use_options": "no"}, "use_options must be bool"), ({"max_steps": 2.5}, "max_steps must be int"),
     ({"fixed_steps": 0}, "fixed_steps"), ({"optimal_budget": -1}, "optimal_budget"),
-    ({"objective": "costs"}, "objective must be one of auto, cost, discounted"),
+    ({"objective": "costs"}, "objective must be one of auto, cost, probability, discounted"),
     ({"heuristic": "manhattan"}, "heuristic must be one of distance, automaton, none"),
     ({"replay": "prioritised"}, "replay must be one of auto, sweep, uniform, none"),
     ({"patience": 0}, "patience must be a positive integer"), ({"episode_length": 0}, "episode_length"),

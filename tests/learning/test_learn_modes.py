@@ -133,7 +133,7 @@ def test_slip_check_uses_every_run_semantics() -> None:
     # With slips an agent may bounce forever away from A and B (a run of probability 0): the learner's
     # check, like the verifier, requires *every* run to satisfy the task, so it cannot certify this one.
     sc = parse_scenario(SLIPPY_LIVE)
-    res = learn(sc, config=sc.learning.replace(max_steps=3000), seed=0)
+    res = learn(sc, config=sc.learning.replace(max_steps=3000, objective="discounted"), seed=0)
     assert not res.certified and "loop forever" in res.reason
     assert _verify(sc, res.policy).verdict != "certified"
 

@@ -104,11 +104,12 @@ def test_learner_check_implies_verifier_certified(text: str, objective: str, opt
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenario_texts(max_agents=2))
 def test_learner_check_with_slip_implies_verifier_certified(text: str) -> None:
-    # with slip the discounted objective is the only one; its check must still be the verifier's judgement
+    # the paper's discounted objective with slip: its check must still be the verifier's judgement
     sc = _parse(text.replace("map = [", "slip = 0.1\nmap = [", 1))
     if sc is None:
         return
-    res = learn(sc, config=sc.learning.replace(max_steps=600, check_every=100), seed=1)
+    cfg = sc.learning.replace(max_steps=600, check_every=100, objective="discounted")
+    res = learn(sc, config=cfg, seed=1)
     assert res.objective == "discounted"
     if res.certified:
         assert verify_policy(sc, res.policy).verdict == "certified", text
@@ -257,7 +258,7 @@ def test_cost_objective_needs_a_deterministic_scenario() -> None:
         learn(sc, config=sc.learning.replace(replay="sweep"))
     with pytest.raises(LtlrlError, match="tie_break 'options'"):
         learn(sc, config=sc.learning.replace(tie_break="options"))
-    assert learn(sc, config=sc.learning.replace(max_steps=400), seed=0).objective == "discounted"
+    assert learn(sc, config=sc.learning.replace(max_steps=400), seed=0).objective == "probability"
 
 
 # ------------------------------------------------------------------------------- joint options at scale
