@@ -10,10 +10,14 @@ order and every result, printed guards included, is the same on both backends.
 
 from __future__ import annotations
 
+import functools
+import gc
 import importlib
 import os
-from collections.abc import Iterable, Sequence
-from typing import Any
+import threading
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, ParamSpec, TypeVar
 
 from ltlrl.errors import DependencyNotInstalled, InvalidAutomatonError, UnknownBackendError
 from ltlrl.ltl.formula import (
@@ -30,7 +34,8 @@ from ltlrl.ltl.formula import (
     Xor,
 )
 
-__all__ = ["BDD_BACKENDS", "GuardAlgebra", "algebra", "available_bdd_backends", "check_guard", "iter_nodes"]
+__all__ = ["BDD_BACKENDS", "GuardAlgebra", "algebra", "available_bdd_backends", "bdd_work", "check_guard",
+           "iter_nodes", "no_cycle_gc"]
 
 #: The BDD backends, best first: ``dd.cudd`` (C) and ``dd.autoref`` (pure Python, always there).
 BDD_BACKENDS = ("cudd", "autoref")
@@ -49,6 +54,60 @@ INSTALL_DD = "the built-in translator needs the 'dd' package: pip install dd"
 
 _MANAGERS: dict[str, Any] = {}
 _ALGEBRAS: dict[str, GuardAlgebra] = {}
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+class _CollectorPause:
+    """Process-wide bookkeeping of :func:`no_cycle_gc` (the collector is process-wide too)."""
+
+    lock = threading.Lock()
+    depth = 0
+    resume = False
+
+
+@contextmanager
+def no_cycle_gc() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector for the duration (re-entrant, thread-safe).
+
+    The collector is re-enabled when the outermost section ends, and only if it was enabled when that
+    section began (a caller's own ``gc.disable()`` is respected). Reference counting is unaffected, so
+    memory that is not in a cycle is freed as usual.
+
+    Examples
+    --------
+    >>> import gc
+    >>> with no_cycle_gc():
+    ...     gc.isenabled()
+    False
+    >>> gc.isenabled()
+    True
+    """
+    pause = _CollectorPause
+    with pause.lock:
+        if pause.depth == 0:
+            pause.resume = gc.isenabled()
+            gc.disable()
+        pause.depth += 1
+    try:
+        yield
+    finally:
+        with pause.lock:
+            pause.depth -= 1
+            if pause.depth == 0 and pause.resume:
+                gc.enable()
+
+
+def bdd_work(fn: Callable[_P, _R]) -> Callable[_P, _R]:
+    """Decorate a function that computes new BDD nodes: it runs inside :func:`no_cycle_gc`."""
+
+    @functools.wraps(fn)
+    def run(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        with no_cycle_gc():
+            return fn(*args, **kwargs)
+
+    return run
 
 
 def _import(backend: str) -> Any:
@@ -170,9 +229,11 @@ class GuardAlgebra:
     def is_true(self, u: Any) -> bool:
         return bool(u == self.true)
 
+    @bdd_work
     def implies(self, u: Any, v: Any) -> bool:
         return bool((u & ~v) == self.false)
 
+    @bdd_work
     def exist(self, names: Iterable[str], u: Any) -> Any:
         names = list(names)
         return self.mgr.exist(names, u) if names else u
@@ -182,6 +243,7 @@ class GuardAlgebra:
         return sorted(self._index[v] for v in self.mgr.support(u) if v in self._index)
 
     # -- formulas ------------------------------------------------------------------------------------------
+    @bdd_work
     def from_formula(self, guard: Formula, index: dict[str, int]) -> Any:
         """The BDD of a propositional formula whose atoms are numbered by ``index`` (iterative).
 
@@ -227,6 +289,7 @@ class GuardAlgebra:
             memo[id(f)] = r
         return memo[id(guard)]
 
+    @bdd_work
     def to_formula(self, u: Any, aps: Sequence[str]) -> Formula:
         """A compact DNF formula of the guard, literals in ``aps`` order (Spot's style of guard).
 
@@ -330,38 +393,43 @@ class GuardAlgebra:
         lo, hi = u.low, u.high
         return (~lo, ~hi) if u.negated else (lo, hi)
 
+    @bdd_work
     def isop(self, u: Any) -> list[tuple[int, int]]:
         """Minato–Morreale irredundant sum of products of ``u`` as ``(value, care)`` cubes.
 
-        Recursion depth is bounded by the number of variables (cofactors on the top variable).
+        Recursion depth is bounded by the number of variables (cofactors on the top variable). The memo is
+        a plain argument (no self-referencing closure), so no BDD outlives the call in a reference cycle.
         """
         memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]] = {}
+        try:
+            return self._isop(u, u, memo)[0]
+        finally:
+            memo.clear()
+
+    def _isop(self, lo: Any, hi: Any, memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]]
+              ) -> tuple[list[tuple[int, int]], Any]:
         false, true = self.false, self.true
-
-        def go(lo: Any, hi: Any) -> tuple[list[tuple[int, int]], Any]:
-            if lo == false:
-                return [], false
-            if hi == true:
-                return [(0, 0)], true
-            key = (lo, hi)
-            got = memo.get(key)
-            if got is not None:
-                return got
-            j = min(self._top(lo), self._top(hi))
-            name = f"v{j}"
-            lo0, lo1 = self._cofactors(lo, name)
-            hi0, hi1 = self._cofactors(hi, name)
-            x = self.var(j)
-            c0, r0 = go(lo0 & ~hi1, hi0)
-            c1, r1 = go(lo1 & ~hi0, hi1)
-            cd, rd = go((lo0 & ~r0) | (lo1 & ~r1), hi0 & hi1)
-            bit = 1 << j
-            cubes = [(v, c | bit) for v, c in c0] + [(v | bit, c | bit) for v, c in c1] + cd
-            res = (cubes, (~x & r0) | (x & r1) | rd)
-            memo[key] = res
-            return res
-
-        return go(u, u)[0]
+        if lo == false:
+            return [], false
+        if hi == true:
+            return [(0, 0)], true
+        key = (lo, hi)
+        got = memo.get(key)
+        if got is not None:
+            return got
+        j = min(self._top(lo), self._top(hi))
+        name = f"v{j}"
+        lo0, lo1 = self._cofactors(lo, name)
+        hi0, hi1 = self._cofactors(hi, name)
+        x = self.var(j)
+        c0, r0 = self._isop(lo0 & ~hi1, hi0, memo)
+        c1, r1 = self._isop(lo1 & ~hi0, hi1, memo)
+        cd, rd = self._isop((lo0 & ~r0) | (lo1 & ~r1), hi0 & hi1, memo)
+        bit = 1 << j
+        cubes = [(v, c | bit) for v, c in c0] + [(v | bit, c | bit) for v, c in c1] + cd
+        res = (cubes, (~x & r0) | (x & r1) | rd)
+        memo[key] = res
+        return res
 
     # -- letters -------------------------------------------------------------------------------------------
     def evaluate(self, u: Any, code: int) -> bool:
@@ -386,35 +454,39 @@ class GuardAlgebra:
         if cached is not None:
             return cached
         memo: dict[tuple[Any, bool], tuple[int, int] | None] = {}
-        true, false = self.true, self.false
-        index = self._index
-
-        def best(v: Any, *, neg: bool) -> tuple[int, int] | None:
-            if v in (true, false):
-                return (0, 0) if (v == true) != neg else None
-            key = (v, neg)
-            if key in memo:
-                return memo[key]
-            n2 = neg ^ v.negated
-            bit = 1 << index[v.var]
-            lo = best(v.low, neg=n2)
-            hi = best(v.high, neg=n2)
-            cands = []
-            if lo is not None:
-                cands.append(lo)
-            if hi is not None:
-                cands.append((hi[0] + 1, hi[1] | bit))
-            r = min(cands, key=(lambda c: c) if fewest else (lambda c: (c[1], c[0]))) if cands else None
-            memo[key] = r
-            return r
-
-        got = best(u, neg=False)
+        try:
+            got = self._best_letter(u, memo, neg=False, fewest=fewest)
+        finally:
+            memo.clear()
         res = -1 if got is None else got[1]
         if len(self._min_cache) > CACHE_LIMIT:
             self._min_cache.clear()
         self._min_cache[(u, fewest)] = res
         return res
 
+    def _best_letter(self, v: Any, memo: dict[tuple[Any, bool], tuple[int, int] | None], *, neg: bool,
+                     fewest: bool) -> tuple[int, int] | None:
+        """``(true propositions, code)`` of the best letter of ``v`` (negated if ``neg``), or None."""
+        true, false = self.true, self.false
+        if v in (true, false):
+            return (0, 0) if (v == true) != neg else None
+        key = (v, neg)
+        if key in memo:
+            return memo[key]
+        n2 = neg ^ v.negated
+        bit = 1 << self._index[v.var]
+        lo = self._best_letter(v.low, memo, neg=n2, fewest=fewest)
+        hi = self._best_letter(v.high, memo, neg=n2, fewest=fewest)
+        cands = []
+        if lo is not None:
+            cands.append(lo)
+        if hi is not None:
+            cands.append((hi[0] + 1, hi[1] | bit))
+        r = min(cands, key=(lambda c: c) if fewest else (lambda c: (c[1], c[0]))) if cands else None
+        memo[key] = r
+        return r
+
+    @bdd_work
     def minterm(self, code: int, n: int) -> Any:
         """The guard true exactly on the letter ``code`` over ``n`` propositions."""
         u = self.true

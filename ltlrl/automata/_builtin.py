@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes
+from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
 from ltlrl.automata._reduce import Ba, reduce_ba
 from ltlrl.automata._translate_degen import degeneralize
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, build_tgba
@@ -119,6 +119,12 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
     index = {ap: j for j, ap in enumerate(aps)}
     g = algebra(bdd)
     limits = {"max_states": max_states, "max_edges": max_edges}
+    with no_cycle_gc():  # BDD work: see ltlrl.automata._bdd (a CUDD reference-count race otherwise)
+        return _translate(f, aps, index, g, limits)
+
+
+def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: GuardAlgebra,
+               limits: dict[str, Any]) -> BuchiAutomaton:
     ba = _translate_ba(f, index, g, limits)
     if _size(ba, g)[1] and ba.n > 1:  # nondeterministic: try a weak deterministic automaton
         try:

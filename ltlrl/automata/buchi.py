@@ -10,7 +10,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from ltlrl._graphs import scc_ids as _scc_ids
-from ltlrl.automata._bdd import GuardAlgebra, algebra, check_guard
+from ltlrl.automata._bdd import GuardAlgebra, algebra, bdd_work, check_guard
 from ltlrl.errors import AutomatonTooLarge, InvalidAutomatonError
 from ltlrl.ltl.formula import Formula
 
@@ -164,6 +164,7 @@ class BuchiAutomaton:
             raise InvalidAutomatonError(f"name must be a string, got {type(self.name).__name__}")
 
     @classmethod
+    @bdd_work
     def from_guard_bdds(cls, aps: Sequence[str], n_states: int, initial: int, accepting: Iterable[int],
                         pairs: Mapping[tuple[int, int], Any], name: str = "", *,
                         guards: GuardAlgebra | None = None) -> BuchiAutomaton:
@@ -208,6 +209,7 @@ class BuchiAutomaton:
         got = self._cache("_g_cache")
         return got if got is not None else self._put("_g_cache", algebra())
 
+    @bdd_work
     def pair_guards(self) -> dict[tuple[int, int], Any]:
         """``{(src, dst): BDD}``: the union of the guards from ``src`` to ``dst`` (if satisfiable).
 
@@ -296,6 +298,7 @@ class BuchiAutomaton:
         """
         return SuccessorRows(self)
 
+    @bdd_work
     def max_branching(self) -> int:
         """The largest number of successors of any state on any one letter (0 without edges).
 
@@ -400,6 +403,7 @@ class BuchiAutomaton:
 
     # -- properties ------------------------------------------------------------------------------------------
 
+    @bdd_work
     def is_deterministic(self) -> bool:
         """At most one successor per state and letter."""
         got = self._cache("_det_cache")
@@ -418,6 +422,7 @@ class BuchiAutomaton:
             self._put("_det_cache", got)
         return bool(got)
 
+    @bdd_work
     def is_complete(self) -> bool:
         """At least one successor per state and letter."""
         g = self._guards
@@ -576,10 +581,12 @@ class BuchiAutomaton:
         new = tuple(sorted(set(aps) | set(self.aps)))
         return BuchiAutomaton(new, self.n_states, self.initial, self.accepting, self.edges, self.name)
 
+    @bdd_work
     def _satisfiable(self, guard: Formula) -> bool:
         g = self._guards
         return g.from_formula(guard, self._ap_index) != g.false
 
+    @bdd_work
     def complement_guard(self, q: int) -> Formula:
         """The letters on which ``q`` has no successor, as a formula (``false`` when ``q`` is complete)."""
         g = self._guards
