@@ -65,6 +65,7 @@ class _CollectorPause:
     lock = threading.Lock()
     depth = 0
     resume = False
+    mine = threading.local()  # .depth: how many sections the current thread is inside
 
 
 @contextmanager
@@ -85,14 +86,17 @@ def no_cycle_gc() -> Iterator[None]:
     True
     """
     pause = _CollectorPause
+    mine = pause.mine
     with pause.lock:
         if pause.depth == 0:
             pause.resume = gc.isenabled()
             gc.disable()
         pause.depth += 1
+    mine.depth = getattr(mine, "depth", 0) + 1
     try:
         yield
     finally:
+        mine.depth -= 1
         with pause.lock:
             pause.depth -= 1
             if pause.depth == 0 and pause.resume:
@@ -102,8 +106,12 @@ def no_cycle_gc() -> Iterator[None]:
 def bdd_work(fn: Callable[_P, _R]) -> Callable[_P, _R]:
     """Decorate a function that computes new BDD nodes: it runs inside :func:`no_cycle_gc`."""
 
+    mine = _CollectorPause.mine
+
     @functools.wraps(fn)
     def run(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        if getattr(mine, "depth", 0):  # this thread already holds the pause: nothing to do
+            return fn(*args, **kwargs)
         with no_cycle_gc():
             return fn(*args, **kwargs)
 
@@ -191,14 +199,22 @@ class GuardAlgebra:
         self._index: dict[str, int] = {}
         self._min_cache: dict[tuple[Any, bool], int] = {}
         self._print_cache: dict[tuple[Any, tuple[str, ...]], Formula] = {}
+        self._term_cache: dict[tuple[str, ...], dict[tuple[int, int], Formula]] = {}
+        self._cube_cache: dict[Any, tuple[int, int] | None] = {}
+        self._isop_memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]] = {}
         # every proposition variable first, so auxiliary (class) variables always come after all of them
         # in the order: an auxiliary variable between two propositions can blow signatures up
         self.var(N_VARS - 1)
+        if self._vars[N_VARS - 1].level != N_VARS - 1:  # pragma: no cover - a manager made elsewhere
+            raise RuntimeError("the shared BDD manager must declare the proposition variables first")
 
     def clear_caches(self) -> None:
         """Forget the remembered printed guards and smallest letters (for cold-start measurements)."""
         self._min_cache.clear()
         self._print_cache.clear()
+        self._term_cache.clear()
+        self._cube_cache.clear()
+        self._isop_memo.clear()
 
     # -- variables -----------------------------------------------------------------------------------------
     def var(self, j: int) -> Any:
@@ -302,7 +318,7 @@ class GuardAlgebra:
         >>> str(g.to_formula(g.var(0) & ~g.var(1) | g.var(2), ("a", "b", "c")))
         'a & !b | c'
         """
-        from ltlrl.automata._guards import minimal_cover, term_formula, term_key
+        from ltlrl.automata._guards import minimal_cover, term_key
 
         if self.is_false(u):
             return FALSE
@@ -323,16 +339,54 @@ class GuardAlgebra:
                 terms = self.isop(u)
         if len(terms) > 1:
             terms = sorted(terms, key=term_key)
-        out = term_formula(aps, terms[0])
+        aps = tuple(aps)
+        out = self._term(aps, terms[0])
         for t in terms[1:]:
-            out = Or(out, term_formula(aps, t))
+            out = Or(out, self._term(aps, t))
         if len(self._print_cache) > CACHE_LIMIT:
             self._print_cache.clear()
         self._print_cache[key] = out
         return out
 
+    def _term(self, aps: tuple[str, ...], cube: tuple[int, int]) -> Formula:
+        """``term_formula(aps, cube)``, built on the remembered formula of the cube without its last literal.
+
+        The cube guards of one automaton share their prefixes (``p1 & !p2 & p3``, ``p1 & !p2 & !p3``, ...), so
+        this makes one conjunction node per guard instead of one per literal.
+        """
+        from ltlrl.automata._guards import term_formula
+
+        cache = self._term_cache.get(aps)
+        if cache is None:
+            if len(self._term_cache) > 64:
+                self._term_cache.clear()
+            cache = self._term_cache[aps] = {}
+        got = cache.get(cube)
+        if got is not None:
+            return got
+        value, care = cube
+        if care.bit_count() <= 1:
+            got = term_formula(aps, cube)
+        else:
+            top = 1 << (care.bit_length() - 1)
+            got = And(self._term(aps, (value & ~top, care & ~top)), term_formula(aps, (value & top, top)))
+        if len(cache) > CACHE_LIMIT:
+            cache.clear()
+        cache[cube] = got
+        return got
+
     def as_cube(self, u: Any) -> tuple[int, int] | None:
-        """``(value, care)`` when ``u`` is a conjunction of literals, else None."""
+        """``(value, care)`` when ``u`` is a conjunction of literals, else None (remembered per BDD)."""
+        got = self._cube_cache.get(u, 0)
+        if got != 0:
+            return got  # type: ignore[return-value]
+        got = self._as_cube(u)
+        if len(self._cube_cache) > CACHE_LIMIT:
+            self._cube_cache.clear()
+        self._cube_cache[u] = got
+        return got
+
+    def _as_cube(self, u: Any) -> tuple[int, int] | None:
         value = care = 0
         neg = False
         true, false = self.true, self.false
@@ -381,30 +435,17 @@ class GuardAlgebra:
                 stack.append((v.high, n2, at + 1, base | 1 << j))
         return out
 
-    def _top(self, u: Any) -> int:
-        """The AP index of ``u``'s top variable (guards only; a large number for constants)."""
-        name = u.var
-        return 1 << 30 if name is None else self._index[name]
-
-    @staticmethod
-    def _cofactors(u: Any, name: str) -> tuple[Any, Any]:
-        if u.var != name:
-            return u, u
-        lo, hi = u.low, u.high
-        return (~lo, ~hi) if u.negated else (lo, hi)
-
     @bdd_work
     def isop(self, u: Any) -> list[tuple[int, int]]:
         """Minato–Morreale irredundant sum of products of ``u`` as ``(value, care)`` cubes.
 
         Recursion depth is bounded by the number of variables (cofactors on the top variable). The memo is
-        a plain argument (no self-referencing closure), so no BDD outlives the call in a reference cycle.
+        the algebra's own dict (no self-referencing closure), so no BDD is ever held by a reference cycle.
         """
-        memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]] = {}
-        try:
-            return self._isop(u, u, memo)[0]
-        finally:
+        memo = self._isop_memo  # results depend on (lo, hi) only: shared by all guards
+        if len(memo) > CACHE_LIMIT:
             memo.clear()
+        return list(self._isop(u, u, memo)[0])
 
     def _isop(self, lo: Any, hi: Any, memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]]
               ) -> tuple[list[tuple[int, int]], Any]:
@@ -417,16 +458,29 @@ class GuardAlgebra:
         got = memo.get(key)
         if got is not None:
             return got
-        j = min(self._top(lo), self._top(hi))
-        name = f"v{j}"
-        lo0, lo1 = self._cofactors(lo, name)
-        hi0, hi1 = self._cofactors(hi, name)
-        x = self.var(j)
+        # the level of a proposition variable is its index (no reordering; they are declared first)
+        jl, jh = lo.level, hi.level
+        j = jl if jl < jh else jh
+        if jl == j:
+            lo0, lo1 = lo.low, lo.high
+            if lo.negated:
+                lo0, lo1 = ~lo0, ~lo1
+        else:
+            lo0 = lo1 = lo
+        if jh == j:
+            hi0, hi1 = hi.low, hi.high
+            if hi.negated:
+                hi0, hi1 = ~hi0, ~hi1
+        else:
+            hi0 = hi1 = hi
         c0, r0 = self._isop(lo0 & ~hi1, hi0, memo)
         c1, r1 = self._isop(lo1 & ~hi0, hi1, memo)
         cd, rd = self._isop((lo0 & ~r0) | (lo1 & ~r1), hi0 & hi1, memo)
         bit = 1 << j
-        cubes = [(v, c | bit) for v, c in c0] + [(v | bit, c | bit) for v, c in c1] + cd
+        cubes = [(v, c | bit) for v, c in c0]
+        cubes += [(v | bit, c | bit) for v, c in c1]
+        cubes += cd
+        x = self._vars[j]
         res = (cubes, (~x & r0) | (x & r1) | rd)
         memo[key] = res
         return res
@@ -453,12 +507,16 @@ class GuardAlgebra:
         cached = self._min_cache.get((u, fewest))
         if cached is not None:
             return cached
-        memo: dict[tuple[Any, bool], tuple[int, int] | None] = {}
-        try:
-            got = self._best_letter(u, memo, neg=False, fewest=fewest)
-        finally:
-            memo.clear()
-        res = -1 if got is None else got[1]
+        cube = None if u == self.false else self.as_cube(u)
+        if cube is not None:  # a conjunction of literals: its positive literals, nothing else, are true
+            res = cube[0]
+        else:
+            memo: dict[tuple[Any, bool], tuple[int, int] | None] = {}
+            try:
+                got = self._best_letter(u, memo, neg=False, fewest=fewest)
+            finally:
+                memo.clear()
+            res = -1 if got is None else got[1]
         if len(self._min_cache) > CACHE_LIMIT:
             self._min_cache.clear()
         self._min_cache[(u, fewest)] = res
@@ -474,7 +532,7 @@ class GuardAlgebra:
         if key in memo:
             return memo[key]
         n2 = neg ^ v.negated
-        bit = 1 << self._index[v.var]
+        bit = 1 << v.level  # a proposition's level is its index
         lo = self._best_letter(v.low, memo, neg=n2, fewest=fewest)
         hi = self._best_letter(v.high, memo, neg=n2, fewest=fewest)
         cands = []

@@ -9,7 +9,7 @@ from typing import Any
 
 from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
 from ltlrl.automata._reduce import Ba, reduce_ba
-from ltlrl.automata._translate_degen import degeneralize
+from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, build_tgba
 from ltlrl.automata._translate_wdba import minimize_wdba, try_wdba
 from ltlrl.automata.buchi import MAX_APS, BuchiAutomaton
@@ -17,6 +17,9 @@ from ltlrl.errors import AutomatonTooLarge, InvalidAutomatonError
 from ltlrl.ltl.formula import Atom, Formula, Not
 
 __all__ = ["translate_builtin"]
+
+#: The second degeneralization order is tried only when the first gives at most this many states.
+SECOND_ORDER_LIMIT = 128
 
 
 def _atoms(f: Formula) -> set[str]:
@@ -41,17 +44,17 @@ def _translate_ba(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: di
     tgba = build_tgba(pool, pool.from_formula(f, index), **limits)
     if tgba is None:
         return Ba(1, 0, (False,), ({},))
-    best: Ba | None = None
-    tried: list[Ba] = []
-    for reverse in (False, True):
-        degen = degeneralize(tgba, reverse=reverse, enter_top=True)
-        if degen in tried:
-            continue
-        tried.append(degen)
-        candidate = reduce_ba(degen, g)
-        if best is None or _size(candidate, g) < _size(best, g):
-            best = candidate
-    assert best is not None
+    analysed = analyse(tgba)
+    first = degeneralize(tgba, enter_top=True, analysed=analysed)
+    best = reduce_ba(first, g)
+    # the reverse order of the acceptance sets saves a few states on some small automata; on large ones
+    # (where it would double the cost) it is not tried
+    if order_matters(analysed[1]) and best.n <= SECOND_ORDER_LIMIT:
+        degen = degeneralize(tgba, reverse=True, enter_top=True, analysed=analysed)
+        if degen != first:
+            candidate = reduce_ba(degen, g)
+            if _size(candidate, g) < _size(best, g):
+                best = candidate
     return best
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from ltlrl.automata._reduce import Ba, sccs
 from ltlrl.automata._translate_expand import Tgba
 
-__all__ = ["SccAcceptance", "degeneralize", "scc_acceptance"]
+__all__ = ["SccAcceptance", "analyse", "degeneralize", "order_matters", "scc_acceptance"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,7 +68,19 @@ def scc_acceptance(t: Tgba, comp: Sequence[int]) -> dict[int, SccAcceptance]:
     return result
 
 
-def degeneralize(t: Tgba, *, reverse: bool = False, enter_top: bool = False) -> Ba:
+def analyse(t: Tgba) -> tuple[list[int], dict[int, SccAcceptance]]:
+    """The SCC id of every state and each SCC's simplified acceptance (what :func:`degeneralize` needs)."""
+    comp = sccs(len(t.states), [[dst for _, dst, _ in out] for out in t.edges])
+    return comp, scc_acceptance(t, comp)
+
+
+def order_matters(info: dict[int, SccAcceptance]) -> bool:
+    """Whether some SCC has two or more relevant acceptance sets (else ``reverse`` changes nothing)."""
+    return any(c.n_sets >= 2 for c in info.values())
+
+
+def degeneralize(t: Tgba, *, reverse: bool = False, enter_top: bool = False,
+                 analysed: tuple[list[int], dict[int, SccAcceptance]] | None = None) -> Ba:
     """Counter construction per SCC, built on the fly from the initial state.
 
     A state is ``(q, level)``; inside an accepting SCC with ``k`` relevant sets an edge moves the level past
@@ -77,9 +89,7 @@ def degeneralize(t: Tgba, *, reverse: bool = False, enter_top: bool = False) -> 
     SCC reuses the level of the first copy of that state already built, else starts at level 0, or at the
     accepting level ``k`` with ``enter_top`` (the initial state too). ``reverse`` reverses the set order.
     """
-    n = len(t.states)
-    comp = sccs(n, [[dst for _, dst, _ in out] for out in t.edges])
-    info = scc_acceptance(t, comp)
+    comp, info = analysed if analysed is not None else analyse(t)
     index: dict[tuple[int, int], int] = {}
     first_level: dict[int, int] = {}
     order: list[tuple[int, int]] = []

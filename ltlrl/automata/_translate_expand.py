@@ -71,6 +71,7 @@ class Pool:
         self._imp: dict[tuple[int, int], bool] = {}
         self._exp: dict[int, list[Term]] = {}
         self._weak: dict[tuple[frozenset[int], frozenset[int]], bool] = {}
+        self._order: dict[tuple[frozenset[int], frozenset[int]], tuple[int, int, list[int]]] = {}
         self.true = -1
         self.true = self._node(TT, None, -1, 1)
         self.false = self._node(FF, None, -1, 1)
@@ -518,8 +519,12 @@ class Pool:
             merged[(n, p)] = m if got is None else got | m
         if len(merged) <= 1:
             return [(m, n, p) for (n, p), m in merged.items()]
-        items = sorted(merged.items(),
-                       key=lambda item: (len(item[0][0]), len(item[0][1]), sorted(item[0][0])))
+        order = self._order
+        for key in merged:
+            if key not in order:
+                n, p = key
+                order[key] = (len(n), len(p), sorted(n))
+        items = sorted(merged.items(), key=lambda item: order[item[0]])
         out: list[Term] = []
         seen = empty
         for (n, p), m in items:

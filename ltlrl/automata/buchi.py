@@ -140,7 +140,8 @@ class BuchiAutomaton:
         edges: tuple[tuple[Any, ...], ...] = tuple(tuple(e) for e in self.edges)
         index = {ap: j for j, ap in enumerate(aps)}
         checked: set[int] = set()
-        for k, e in enumerate(edges):
+        # edges built by from_guard_bdds are (int, Formula, int) triples over the states by construction
+        for k, e in enumerate(() if _TRUSTED.get() else edges):
             if len(e) != 3:
                 raise InvalidAutomatonError(f"edge #{k} {_show_edge(e)} is not a (src, guard, dst) triple")
             src, guard, dst = e
