@@ -318,31 +318,32 @@ class GuardAlgebra:
         >>> str(g.to_formula(g.var(0) & ~g.var(1) | g.var(2), ("a", "b", "c")))
         'a & !b | c'
         """
-        from ltlrl.automata._guards import minimal_cover, term_key
-
-        if self.is_false(u):
+        if u == self.false:
             return FALSE
-        if self.is_true(u):
+        if u == self.true:
             return TRUE
-        key = (u, tuple(aps))
+        if type(aps) is not tuple:
+            aps = tuple(aps)
+        key = (u, aps)
         got = self._print_cache.get(key)
         if got is not None:
             return got
         cube = self.as_cube(u)
         if cube is not None:
-            terms = [cube]
+            out = self._term(aps, cube)
         else:
+            from ltlrl.automata._guards import minimal_cover, term_key
+
             sup = self.support(u)
             if len(sup) <= EXACT_PRINT_SUPPORT:
                 terms = minimal_cover(self.minterms(u, sup), sup)
             else:
                 terms = self.isop(u)
-        if len(terms) > 1:
-            terms = sorted(terms, key=term_key)
-        aps = tuple(aps)
-        out = self._term(aps, terms[0])
-        for t in terms[1:]:
-            out = Or(out, self._term(aps, t))
+            if len(terms) > 1:
+                terms = sorted(terms, key=term_key)
+            out = self._term(aps, terms[0])
+            for t in terms[1:]:
+                out = Or(out, self._term(aps, t))
         if len(self._print_cache) > CACHE_LIMIT:
             self._print_cache.clear()
         self._print_cache[key] = out
@@ -354,7 +355,7 @@ class GuardAlgebra:
         The cube guards of one automaton share their prefixes (``p1 & !p2 & p3``, ``p1 & !p2 & !p3``, ...), so
         this makes one conjunction node per guard instead of one per literal.
         """
-        from ltlrl.automata._guards import term_formula
+        from ltlrl.automata._guards import literal, term_formula
 
         cache = self._term_cache.get(aps)
         if cache is None:
@@ -368,8 +369,9 @@ class GuardAlgebra:
         if care.bit_count() <= 1:
             got = term_formula(aps, cube)
         else:
-            top = 1 << (care.bit_length() - 1)
-            got = And(self._term(aps, (value & ~top, care & ~top)), term_formula(aps, (value & top, top)))
+            j = care.bit_length() - 1
+            top = 1 << j
+            got = And(self._term(aps, (value & ~top, care & ~top)), literal(aps[j], bool(value & top)))
         if len(cache) > CACHE_LIMIT:
             cache.clear()
         cache[cube] = got
@@ -397,14 +399,13 @@ class GuardAlgebra:
                 return (value, care) if neg else None
             neg ^= u.negated
             lo, hi = u.low, u.high
-            bit = 1 << self._index[u.var]
+            bit = 1 << u.level  # a proposition's level is its index
             care |= bit
-            lo_dead = lo == (true if neg else false) if lo in (true, false) else False
-            hi_dead = hi == (true if neg else false) if hi in (true, false) else False
-            if lo_dead and not hi_dead:
+            dead = true if neg else false  # the branch that is false once the pending negation applies
+            if lo == dead:
                 value |= bit
                 u = hi
-            elif hi_dead and not lo_dead:
+            elif hi == dead:
                 u = lo
             else:
                 return None

@@ -10,8 +10,8 @@ from typing import Any
 from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
 from ltlrl.automata._reduce import Ba, reduce_ba
 from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
-from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, build_tgba
-from ltlrl.automata._translate_wdba import minimize_wdba, try_wdba
+from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, Tgba, build_tgba
+from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
 from ltlrl.automata.buchi import MAX_APS, BuchiAutomaton
 from ltlrl.errors import AutomatonTooLarge, InvalidAutomatonError
 from ltlrl.ltl.formula import Atom, Formula, Not
@@ -40,10 +40,22 @@ def _size(ba: Ba, g: GuardAlgebra) -> tuple[int, int, int]:
 
 def _translate_ba(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any]) -> Ba:
     """Stages 1-4: NNF, tableau TGBA, degeneralization, simulation-based reduction."""
+    return _translate_ba_classified(f, index, g, limits)[0]
+
+
+def _translate_ba_classified(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any]
+                             ) -> tuple[Ba, bool]:
+    """:func:`_translate_ba`, and whether ``f`` is a syntactic obligation."""
     pool = Pool(len(index), g)
-    tgba = build_tgba(pool, pool.from_formula(f, index), **limits)
+    root = pool.from_formula(f, index)
+    tgba = build_tgba(pool, root, **limits)
     if tgba is None:
-        return Ba(1, 0, (False,), ({},))
+        return Ba(1, 0, (False,), ({},)), True
+    return _reduced(tgba, g), pool.is_obligation(root)
+
+
+def _reduced(tgba: Tgba, g: GuardAlgebra) -> Ba:
+    """Stages 3-4: degeneralization (one or two orders of the acceptance sets), reduction."""
     analysed = analyse(tgba)
     first = degeneralize(tgba, enter_top=True, analysed=analysed)
     best = reduce_ba(first, g)
@@ -56,6 +68,30 @@ def _translate_ba(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: di
             if _size(candidate, g) < _size(best, g):
                 best = candidate
     return best
+
+
+def _try_weak(f: Formula, ba: Ba, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any], *,
+              obligation: bool) -> Ba:
+    """The minimal weak deterministic automaton of ``f`` when it exists and is not larger than ``ba``.
+
+    The candidate (subset construction) is built and minimized first; only when it is small enough is its
+    language checked, against an automaton of ``!f`` — and not even then for a syntactic obligation, where
+    the construction is exact (Dax, Eisinger & Klaedtke 2007; Spot skips the check in the same case).
+    """
+    cand = wdba_candidate(ba, g, len(index))
+    if cand is None:
+        return ba
+    weak = reduce_ba(minimize_wdba(cand, g), g)
+    if weak.n > ba.n:
+        return ba
+    if not obligation:
+        try:
+            neg = _translate_ba(Not(f), index, g, limits)
+        except AutomatonTooLarge:
+            return ba
+        if not wdba_equivalent(ba, neg, cand, g):
+            return ba
+    return weak
 
 
 def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_edges: int = DEFAULT_MAX_EDGES,
@@ -128,17 +164,9 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
 
 def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: GuardAlgebra,
                limits: dict[str, Any]) -> BuchiAutomaton:
-    ba = _translate_ba(f, index, g, limits)
+    ba, obligation = _translate_ba_classified(f, index, g, limits)
     if _size(ba, g)[1] and ba.n > 1:  # nondeterministic: try a weak deterministic automaton
-        try:
-            neg: Ba | None = _translate_ba(Not(f), index, g, limits)
-        except AutomatonTooLarge:
-            neg = None
-        weak = None if neg is None else try_wdba(ba, neg, g, len(aps))
-        if weak is not None:
-            weak = reduce_ba(minimize_wdba(weak, g), g)
-            if weak.n <= ba.n:
-                ba = weak
+        ba = _try_weak(f, ba, index, g, limits, obligation=obligation)
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:
         name = str(f)

@@ -25,6 +25,7 @@ __all__ = [
     "guard_formula",
     "guard_letters",
     "guard_mask",
+    "literal",
     "mask_letters",
     "merge_edges",
 ]
@@ -261,7 +262,8 @@ def term_key(imp: tuple[int, int]) -> tuple[int, ...]:
 _LITERALS: dict[tuple[str, bool], Formula] = {}
 
 
-def _literal(ap: str, positive: bool) -> Formula:
+def literal(ap: str, positive: bool) -> Formula:
+    """The (shared) formula ``ap`` or ``!ap``."""
     got = _LITERALS.get((ap, positive))
     if got is None:
         if len(_LITERALS) > 100_000:
@@ -278,7 +280,7 @@ def term_formula(aps: Sequence[str], imp: tuple[int, int]) -> Formula:
         low = care & -care
         care ^= low
         j = low.bit_length() - 1
-        lits.append(_literal(aps[j], bool(value & low)))
+        lits.append(literal(aps[j], bool(value & low)))
     if not lits:
         return TRUE
     out = lits[0]

@@ -371,6 +371,30 @@ class Pool:
             return self.release(b, self.or_(a, b)) if negate else self.until(b, self.and_(a, b))
         raise TypeError(f"not an LTL formula node: {g!r}")  # pragma: no cover - _children rejected it
 
+    # -- syntactic classes ------------------------------------------------------------------------------
+    def is_obligation(self, f: int) -> bool:
+        """Whether ``f`` is a syntactic obligation (Černá & Pelánek 2003): built with ``&``, ``|``, ``X`` from
+        syntactic safety formulas (literals, ``&``, ``|``, ``X``, ``R``) and syntactic guarantee formulas
+        (literals, ``&``, ``|``, ``X``, ``U``). Such a formula's language is recognized by a weak
+        deterministic automaton, and the subset construction of any automaton of it gives one."""
+        memo: dict[int, tuple[bool, bool, bool]] = {}
+        return bool(self._bottom_up(f, memo, self._kids, lambda x: self._classes(x, memo))[2])
+
+    def _classes(self, x: int, memo: dict[int, tuple[bool, bool, bool]]) -> tuple[bool, bool, bool]:
+        """(safety, guarantee, obligation) of node ``x`` from its operands' classes."""
+        k = self.kind[x]
+        if k in (TT, FF, LIT):
+            return (True, True, True)
+        kids = [memo[c] for c in self._kids(x)]
+        safe = all(c[0] for c in kids)
+        guar = all(c[1] for c in kids)
+        if k == U:
+            safe = False  # a U b is a safety formula only in cases left out here
+        elif k == R:
+            guar = False
+        obl = safe or guar or (k in (AND, OR, X) and all(c[2] for c in kids))
+        return (safe, guar, obl)
+
     # -- syntactic implication ------------------------------------------------------------------------
     def implies(self, f: int, g: int, depth: int = 0) -> bool:
         """A sound (incomplete) check that ``f`` implies ``g`` (gives up past :data:`IMPLIES_DEPTH`)."""

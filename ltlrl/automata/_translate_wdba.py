@@ -14,7 +14,7 @@ from ltlrl.automata._reduce import Ba, sccs
 #: The subset construction gives up when a subset's letters split into more cells than this.
 MAX_CELLS = 4096
 
-__all__ = ["minimize_wdba", "try_wdba"]
+__all__ = ["minimize_wdba", "try_wdba", "wdba_candidate", "wdba_equivalent"]
 
 
 def _powerset(
@@ -152,13 +152,12 @@ def _product_nonempty(a: Ba, w_succ: Sequence[dict[int, Any]], w_acc: Sequence[b
     )
 
 
-def try_wdba(ba: Ba, neg: Ba, g: GuardAlgebra, n_aps: int, *, limit: int = 64) -> Ba | None:
-    """A weak deterministic automaton equivalent to ``ba``, or None.
+def wdba_candidate(ba: Ba, g: GuardAlgebra, n_aps: int, *, limit: int = 64) -> Ba | None:
+    """The subset construction of ``ba`` made weak by deciding each SCC with one of its cycles, or None.
 
-    The subset construction of ``ba`` is made weak by deciding each SCC with one of its cycles (Dax,
-    Eisinger & Klaedtke 2007: exact when the language is an obligation). The result is kept only if it is
-    proved equivalent: its product with ``neg`` (an automaton of the negated formula) is empty and so is
-    the product of ``ba`` with its complement.
+    Dax, Eisinger & Klaedtke 2007: the result accepts exactly the language of ``ba`` when that language is
+    an obligation (for example when the formula is a syntactic obligation); otherwise it must be checked
+    with :func:`wdba_equivalent`. None when the subset construction passes ``limit`` states.
     """
     built = _powerset(ba, g, limit)
     if built is None:
@@ -178,21 +177,38 @@ def try_wdba(ba: Ba, neg: Ba, g: GuardAlgebra, n_aps: int, *, limit: int = 64) -
         verdict = _ba_accepts_cycle_from(ba, subsets[s], cycle, g)
         for t in states:
             acc[t] = verdict
-    if _product_nonempty(neg, succ, acc, 0, g):
-        return None
+    return Ba(n, 0, tuple(acc), tuple(succ))
+
+
+def wdba_equivalent(ba: Ba, neg: Ba, w: Ba, g: GuardAlgebra) -> bool:
+    """Whether the weak deterministic ``w`` accepts the language of ``ba``.
+
+    ``neg`` is an automaton of the complement: the product of ``w`` with ``neg`` must be empty, and so must
+    the product of ``ba`` with the complement of ``w``.
+    """
+    if _product_nonempty(neg, w.succ, w.acc, w.initial, g):
+        return False
     # complement: complete with a rejecting sink, flip acceptance (valid: acceptance is uniform per SCC)
+    n = w.n
     sink = n
-    comp_succ = [dict(out) for out in succ] + [{sink: g.true}]
+    comp_succ = [dict(out) for out in w.succ] + [{sink: g.true}]
     for q in range(n):
         covered = g.false
         for m in comp_succ[q].values():
             covered = covered | m
         if covered != g.true:
             comp_succ[q][sink] = ~covered
-    comp_acc = [not x for x in acc] + [True]
-    if _product_nonempty(ba, comp_succ, comp_acc, 0, g):
+    comp_acc = [not x for x in w.acc] + [True]
+    return not _product_nonempty(ba, comp_succ, comp_acc, w.initial, g)
+
+
+def try_wdba(ba: Ba, neg: Ba, g: GuardAlgebra, n_aps: int, *, limit: int = 64) -> Ba | None:
+    """A weak deterministic automaton equivalent to ``ba``, or None (:func:`wdba_candidate`, then the check
+    :func:`wdba_equivalent` against ``neg``, an automaton of the negated formula)."""
+    w = wdba_candidate(ba, g, n_aps, limit=limit)
+    if w is None or not wdba_equivalent(ba, neg, w, g):
         return None
-    return Ba(n, 0, tuple(acc), tuple(succ))
+    return w
 
 
 def minimize_wdba(w: Ba, g: GuardAlgebra) -> Ba:
