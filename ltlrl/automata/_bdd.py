@@ -10,10 +10,14 @@ order and every result, printed guards included, is the same on both backends.
 
 from __future__ import annotations
 
+import functools
+import gc
 import importlib
 import os
-from collections.abc import Iterable, Sequence
-from typing import Any
+import threading
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, ParamSpec, TypeVar
 
 from ltlrl.errors import DependencyNotInstalled, InvalidAutomatonError, UnknownBackendError
 from ltlrl.ltl.formula import (
@@ -30,7 +34,8 @@ from ltlrl.ltl.formula import (
     Xor,
 )
 
-__all__ = ["BDD_BACKENDS", "GuardAlgebra", "algebra", "available_bdd_backends", "check_guard", "iter_nodes"]
+__all__ = ["BDD_BACKENDS", "GuardAlgebra", "algebra", "available_bdd_backends", "bdd_work", "check_guard",
+           "iter_nodes", "no_cycle_gc"]
 
 #: The BDD backends, best first: ``dd.cudd`` (C) and ``dd.autoref`` (pure Python, always there).
 BDD_BACKENDS = ("cudd", "autoref")
@@ -49,6 +54,68 @@ INSTALL_DD = "the built-in translator needs the 'dd' package: pip install dd"
 
 _MANAGERS: dict[str, Any] = {}
 _ALGEBRAS: dict[str, GuardAlgebra] = {}
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+class _CollectorPause:
+    """Process-wide bookkeeping of :func:`no_cycle_gc` (the collector is process-wide too)."""
+
+    lock = threading.Lock()
+    depth = 0
+    resume = False
+    mine = threading.local()  # .depth: how many sections the current thread is inside
+
+
+@contextmanager
+def no_cycle_gc() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector for the duration (re-entrant, thread-safe).
+
+    The collector is re-enabled when the outermost section ends, and only if it was enabled when that
+    section began (a caller's own ``gc.disable()`` is respected). Reference counting is unaffected, so
+    memory that is not in a cycle is freed as usual.
+
+    Examples
+    --------
+    >>> import gc
+    >>> with no_cycle_gc():
+    ...     gc.isenabled()
+    False
+    >>> gc.isenabled()
+    True
+    """
+    pause = _CollectorPause
+    mine = pause.mine
+    with pause.lock:
+        if pause.depth == 0:
+            pause.resume = gc.isenabled()
+            gc.disable()
+        pause.depth += 1
+    mine.depth = getattr(mine, "depth", 0) + 1
+    try:
+        yield
+    finally:
+        mine.depth -= 1
+        with pause.lock:
+            pause.depth -= 1
+            if pause.depth == 0 and pause.resume:
+                gc.enable()
+
+
+def bdd_work(fn: Callable[_P, _R]) -> Callable[_P, _R]:
+    """Decorate a function that computes new BDD nodes: it runs inside :func:`no_cycle_gc`."""
+
+    mine = _CollectorPause.mine
+
+    @functools.wraps(fn)
+    def run(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        if getattr(mine, "depth", 0):  # this thread already holds the pause: nothing to do
+            return fn(*args, **kwargs)
+        with no_cycle_gc():
+            return fn(*args, **kwargs)
+
+    return run
 
 
 def _import(backend: str) -> Any:
@@ -132,14 +199,22 @@ class GuardAlgebra:
         self._index: dict[str, int] = {}
         self._min_cache: dict[tuple[Any, bool], int] = {}
         self._print_cache: dict[tuple[Any, tuple[str, ...]], Formula] = {}
+        self._term_cache: dict[tuple[str, ...], dict[tuple[int, int], Formula]] = {}
+        self._cube_cache: dict[Any, tuple[int, int] | None] = {}
+        self._isop_memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]] = {}
         # every proposition variable first, so auxiliary (class) variables always come after all of them
         # in the order: an auxiliary variable between two propositions can blow signatures up
         self.var(N_VARS - 1)
+        if self._vars[N_VARS - 1].level != N_VARS - 1:  # pragma: no cover - a manager made elsewhere
+            raise RuntimeError("the shared BDD manager must declare the proposition variables first")
 
     def clear_caches(self) -> None:
         """Forget the remembered printed guards and smallest letters (for cold-start measurements)."""
         self._min_cache.clear()
         self._print_cache.clear()
+        self._term_cache.clear()
+        self._cube_cache.clear()
+        self._isop_memo.clear()
 
     # -- variables -----------------------------------------------------------------------------------------
     def var(self, j: int) -> Any:
@@ -170,9 +245,11 @@ class GuardAlgebra:
     def is_true(self, u: Any) -> bool:
         return bool(u == self.true)
 
+    @bdd_work
     def implies(self, u: Any, v: Any) -> bool:
         return bool((u & ~v) == self.false)
 
+    @bdd_work
     def exist(self, names: Iterable[str], u: Any) -> Any:
         names = list(names)
         return self.mgr.exist(names, u) if names else u
@@ -182,6 +259,7 @@ class GuardAlgebra:
         return sorted(self._index[v] for v in self.mgr.support(u) if v in self._index)
 
     # -- formulas ------------------------------------------------------------------------------------------
+    @bdd_work
     def from_formula(self, guard: Formula, index: dict[str, int]) -> Any:
         """The BDD of a propositional formula whose atoms are numbered by ``index`` (iterative).
 
@@ -227,6 +305,7 @@ class GuardAlgebra:
             memo[id(f)] = r
         return memo[id(guard)]
 
+    @bdd_work
     def to_formula(self, u: Any, aps: Sequence[str]) -> Formula:
         """A compact DNF formula of the guard, literals in ``aps`` order (Spot's style of guard).
 
@@ -239,37 +318,77 @@ class GuardAlgebra:
         >>> str(g.to_formula(g.var(0) & ~g.var(1) | g.var(2), ("a", "b", "c")))
         'a & !b | c'
         """
-        from ltlrl.automata._guards import minimal_cover, term_formula, term_key
-
-        if self.is_false(u):
+        if u == self.false:
             return FALSE
-        if self.is_true(u):
+        if u == self.true:
             return TRUE
-        key = (u, tuple(aps))
+        if type(aps) is not tuple:
+            aps = tuple(aps)
+        key = (u, aps)
         got = self._print_cache.get(key)
         if got is not None:
             return got
         cube = self.as_cube(u)
         if cube is not None:
-            terms = [cube]
+            out = self._term(aps, cube)
         else:
+            from ltlrl.automata._guards import minimal_cover, term_key
+
             sup = self.support(u)
             if len(sup) <= EXACT_PRINT_SUPPORT:
                 terms = minimal_cover(self.minterms(u, sup), sup)
             else:
                 terms = self.isop(u)
-        if len(terms) > 1:
-            terms = sorted(terms, key=term_key)
-        out = term_formula(aps, terms[0])
-        for t in terms[1:]:
-            out = Or(out, term_formula(aps, t))
+            if len(terms) > 1:
+                terms = sorted(terms, key=term_key)
+            out = self._term(aps, terms[0])
+            for t in terms[1:]:
+                out = Or(out, self._term(aps, t))
         if len(self._print_cache) > CACHE_LIMIT:
             self._print_cache.clear()
         self._print_cache[key] = out
         return out
 
+    def _term(self, aps: tuple[str, ...], cube: tuple[int, int]) -> Formula:
+        """``term_formula(aps, cube)``, built on the remembered formula of the cube without its last literal.
+
+        The cube guards of one automaton share their prefixes (``p1 & !p2 & p3``, ``p1 & !p2 & !p3``, ...), so
+        this makes one conjunction node per guard instead of one per literal.
+        """
+        from ltlrl.automata._guards import literal, term_formula
+
+        cache = self._term_cache.get(aps)
+        if cache is None:
+            if len(self._term_cache) > 64:
+                self._term_cache.clear()
+            cache = self._term_cache[aps] = {}
+        got = cache.get(cube)
+        if got is not None:
+            return got
+        value, care = cube
+        if care.bit_count() <= 1:
+            got = term_formula(aps, cube)
+        else:
+            j = care.bit_length() - 1
+            top = 1 << j
+            got = And(self._term(aps, (value & ~top, care & ~top)), literal(aps[j], bool(value & top)))
+        if len(cache) > CACHE_LIMIT:
+            cache.clear()
+        cache[cube] = got
+        return got
+
     def as_cube(self, u: Any) -> tuple[int, int] | None:
-        """``(value, care)`` when ``u`` is a conjunction of literals, else None."""
+        """``(value, care)`` when ``u`` is a conjunction of literals, else None (remembered per BDD)."""
+        got = self._cube_cache.get(u, 0)
+        if got != 0:
+            return got  # type: ignore[return-value]
+        got = self._as_cube(u)
+        if len(self._cube_cache) > CACHE_LIMIT:
+            self._cube_cache.clear()
+        self._cube_cache[u] = got
+        return got
+
+    def _as_cube(self, u: Any) -> tuple[int, int] | None:
         value = care = 0
         neg = False
         true, false = self.true, self.false
@@ -280,14 +399,13 @@ class GuardAlgebra:
                 return (value, care) if neg else None
             neg ^= u.negated
             lo, hi = u.low, u.high
-            bit = 1 << self._index[u.var]
+            bit = 1 << u.level  # a proposition's level is its index
             care |= bit
-            lo_dead = lo == (true if neg else false) if lo in (true, false) else False
-            hi_dead = hi == (true if neg else false) if hi in (true, false) else False
-            if lo_dead and not hi_dead:
+            dead = true if neg else false  # the branch that is false once the pending negation applies
+            if lo == dead:
                 value |= bit
                 u = hi
-            elif hi_dead and not lo_dead:
+            elif hi == dead:
                 u = lo
             else:
                 return None
@@ -318,50 +436,55 @@ class GuardAlgebra:
                 stack.append((v.high, n2, at + 1, base | 1 << j))
         return out
 
-    def _top(self, u: Any) -> int:
-        """The AP index of ``u``'s top variable (guards only; a large number for constants)."""
-        name = u.var
-        return 1 << 30 if name is None else self._index[name]
-
-    @staticmethod
-    def _cofactors(u: Any, name: str) -> tuple[Any, Any]:
-        if u.var != name:
-            return u, u
-        lo, hi = u.low, u.high
-        return (~lo, ~hi) if u.negated else (lo, hi)
-
+    @bdd_work
     def isop(self, u: Any) -> list[tuple[int, int]]:
         """Minato–Morreale irredundant sum of products of ``u`` as ``(value, care)`` cubes.
 
-        Recursion depth is bounded by the number of variables (cofactors on the top variable).
+        Recursion depth is bounded by the number of variables (cofactors on the top variable). The memo is
+        the algebra's own dict (no self-referencing closure), so no BDD is ever held by a reference cycle.
         """
-        memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]] = {}
+        memo = self._isop_memo  # results depend on (lo, hi) only: shared by all guards
+        if len(memo) > CACHE_LIMIT:
+            memo.clear()
+        return list(self._isop(u, u, memo)[0])
+
+    def _isop(self, lo: Any, hi: Any, memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]]
+              ) -> tuple[list[tuple[int, int]], Any]:
         false, true = self.false, self.true
-
-        def go(lo: Any, hi: Any) -> tuple[list[tuple[int, int]], Any]:
-            if lo == false:
-                return [], false
-            if hi == true:
-                return [(0, 0)], true
-            key = (lo, hi)
-            got = memo.get(key)
-            if got is not None:
-                return got
-            j = min(self._top(lo), self._top(hi))
-            name = f"v{j}"
-            lo0, lo1 = self._cofactors(lo, name)
-            hi0, hi1 = self._cofactors(hi, name)
-            x = self.var(j)
-            c0, r0 = go(lo0 & ~hi1, hi0)
-            c1, r1 = go(lo1 & ~hi0, hi1)
-            cd, rd = go((lo0 & ~r0) | (lo1 & ~r1), hi0 & hi1)
-            bit = 1 << j
-            cubes = [(v, c | bit) for v, c in c0] + [(v | bit, c | bit) for v, c in c1] + cd
-            res = (cubes, (~x & r0) | (x & r1) | rd)
-            memo[key] = res
-            return res
-
-        return go(u, u)[0]
+        if lo == false:
+            return [], false
+        if hi == true:
+            return [(0, 0)], true
+        key = (lo, hi)
+        got = memo.get(key)
+        if got is not None:
+            return got
+        # the level of a proposition variable is its index (no reordering; they are declared first)
+        jl, jh = lo.level, hi.level
+        j = jl if jl < jh else jh
+        if jl == j:
+            lo0, lo1 = lo.low, lo.high
+            if lo.negated:
+                lo0, lo1 = ~lo0, ~lo1
+        else:
+            lo0 = lo1 = lo
+        if jh == j:
+            hi0, hi1 = hi.low, hi.high
+            if hi.negated:
+                hi0, hi1 = ~hi0, ~hi1
+        else:
+            hi0 = hi1 = hi
+        c0, r0 = self._isop(lo0 & ~hi1, hi0, memo)
+        c1, r1 = self._isop(lo1 & ~hi0, hi1, memo)
+        cd, rd = self._isop((lo0 & ~r0) | (lo1 & ~r1), hi0 & hi1, memo)
+        bit = 1 << j
+        cubes = [(v, c | bit) for v, c in c0]
+        cubes += [(v | bit, c | bit) for v, c in c1]
+        cubes += cd
+        x = self._vars[j]
+        res = (cubes, (~x & r0) | (x & r1) | rd)
+        memo[key] = res
+        return res
 
     # -- letters -------------------------------------------------------------------------------------------
     def evaluate(self, u: Any, code: int) -> bool:
@@ -385,36 +508,44 @@ class GuardAlgebra:
         cached = self._min_cache.get((u, fewest))
         if cached is not None:
             return cached
-        memo: dict[tuple[Any, bool], tuple[int, int] | None] = {}
-        true, false = self.true, self.false
-        index = self._index
-
-        def best(v: Any, *, neg: bool) -> tuple[int, int] | None:
-            if v in (true, false):
-                return (0, 0) if (v == true) != neg else None
-            key = (v, neg)
-            if key in memo:
-                return memo[key]
-            n2 = neg ^ v.negated
-            bit = 1 << index[v.var]
-            lo = best(v.low, neg=n2)
-            hi = best(v.high, neg=n2)
-            cands = []
-            if lo is not None:
-                cands.append(lo)
-            if hi is not None:
-                cands.append((hi[0] + 1, hi[1] | bit))
-            r = min(cands, key=(lambda c: c) if fewest else (lambda c: (c[1], c[0]))) if cands else None
-            memo[key] = r
-            return r
-
-        got = best(u, neg=False)
-        res = -1 if got is None else got[1]
+        cube = None if u == self.false else self.as_cube(u)
+        if cube is not None:  # a conjunction of literals: its positive literals, nothing else, are true
+            res = cube[0]
+        else:
+            memo: dict[tuple[Any, bool], tuple[int, int] | None] = {}
+            try:
+                got = self._best_letter(u, memo, neg=False, fewest=fewest)
+            finally:
+                memo.clear()
+            res = -1 if got is None else got[1]
         if len(self._min_cache) > CACHE_LIMIT:
             self._min_cache.clear()
         self._min_cache[(u, fewest)] = res
         return res
 
+    def _best_letter(self, v: Any, memo: dict[tuple[Any, bool], tuple[int, int] | None], *, neg: bool,
+                     fewest: bool) -> tuple[int, int] | None:
+        """``(true propositions, code)`` of the best letter of ``v`` (negated if ``neg``), or None."""
+        true, false = self.true, self.false
+        if v in (true, false):
+            return (0, 0) if (v == true) != neg else None
+        key = (v, neg)
+        if key in memo:
+            return memo[key]
+        n2 = neg ^ v.negated
+        bit = 1 << v.level  # a proposition's level is its index
+        lo = self._best_letter(v.low, memo, neg=n2, fewest=fewest)
+        hi = self._best_letter(v.high, memo, neg=n2, fewest=fewest)
+        cands = []
+        if lo is not None:
+            cands.append(lo)
+        if hi is not None:
+            cands.append((hi[0] + 1, hi[1] | bit))
+        r = min(cands, key=(lambda c: c) if fewest else (lambda c: (c[1], c[0]))) if cands else None
+        memo[key] = r
+        return r
+
+    @bdd_work
     def minterm(self, code: int, n: int) -> Any:
         """The guard true exactly on the letter ``code`` over ``n`` propositions."""
         u = self.true
