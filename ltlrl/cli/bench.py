@@ -303,7 +303,7 @@ def read_own_json(path: Path, kind: type) -> Any:
     obj = read_json(path, what=f"the {path.name} written by ltlrl", max_bytes=256 * 2**20, error=error)
     if not isinstance(obj, kind):
         raise error(f"expected a JSON {'object' if kind is dict else 'array'}, got {type(obj).__name__}")
-    if kind is list and not all(isinstance(x, dict) for x in obj):
+    if isinstance(obj, list) and not all(isinstance(x, dict) for x in obj):
         raise error("expected a JSON array of objects")
     return obj
 
