@@ -191,6 +191,12 @@ def test_certified_run_step_by_step(browser: Any, pages: dict[str, Path], tmp_pa
     stopped = _step(browser)
     time.sleep(1.2)
     assert _step(browser) == stopped
+    body.send_keys(" ")  # space plays and pauses too
+    assert body.get_attribute("data-playing") == "true"
+    body.send_keys(" ")
+    assert body.get_attribute("data-playing") == "false"
+    body.send_keys("\ue011")  # Home
+    assert _step(browser) == 0
 
 
 def test_counterexample_shows_the_failing_step(browser: Any, pages: dict[str, Path], tmp_path: Path) -> None:
