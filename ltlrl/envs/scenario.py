@@ -180,6 +180,22 @@ class Scenario:
 
         return svg_of(self)
 
+    def __repr__(self) -> str:
+        """What a person wants to know, in one line (the dataclass fields are all attributes).
+
+        Examples
+        --------
+        >>> sc = parse_scenario('name = "tiny"\\ntask = "F g"\\nmap = ["1.G"]\\n[[agents]]\\nname = "r1"\\n'
+        ...                     '[propositions]\\ng = { region = "G" }\\n')
+        >>> sc
+        <Scenario 'tiny': 1 x 3 grid, 1 agent (r1), task 'F g', forbidden collision, obs, slip 0>
+        """
+        n = len(self.agents)
+        forbidden = ", ".join(self.forbidden) or "nothing"
+        return (f"<Scenario {self.name!r}: {self.grid.height} x {self.grid.width} grid, {n} agent"
+                f"{'' if n == 1 else 's'} ({', '.join(self.agent_names)}), task {self.task!r}, "
+                f"forbidden {forbidden}, slip {self.slip:g}>")
+
 
 @dataclass(frozen=True)
 class ScenarioCost:
