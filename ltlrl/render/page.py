@@ -206,7 +206,7 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
         Without Graphviz's ``dot`` or matplotlib.
     """
     from ltlrl.render.notebook import figure_svg
-    from ltlrl.render.pictures import product_dot, run_figure, run_lasso
+    from ltlrl.render.pictures import picture_dot, run_figure, run_lasso
     from ltlrl.verify.dot import certificate_automaton
 
     if cert.induced_system is None:
@@ -250,7 +250,8 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
     aut_svg = _automaton_svg(aut, f"automaton of φ = {cert.formula}", levels)
     from ltlrl.render.notebook import dot_svg
 
-    product = dot_svg(product_dot(cert))
+    product_text, product_what = picture_dot(cert)  # what ltlrl verify -o draws
+    product = dot_svg(product_text)
     data = {
         "title": title or f"{cert.scenario_name}: {name}",
         "task": cert.formula,
@@ -261,6 +262,7 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
         "automaton": {"prefix": _AUT, "of": "φ"},
         "interval_ms": PAGE_INTERVAL_MS,
         "runs": [run],
+        "product_what": product_what,
     }
     return _html(data, grid_svg=grid_svg, aut_svg=aut_svg,
                  product_svg=inline_svg(product) if product else None)
@@ -371,8 +373,9 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
         '<span id="no-invariants">none: no proposition is forbidden on its own (the task says it all)</span>')
     product = ""
     if product_svg is not None:
-        product = ('<details id="product"><summary>the product of the run with the automaton '
-                   f'(<code>ltlrl verify -o</code>)</summary><div class="svg">{product_svg}</div></details>')
+        what = esc(data.get("product_what", "the product of the run with the automaton"))
+        product = (f'<details id="product"><summary>{what} (<code>ltlrl verify -o</code>)</summary>'
+                   f'<div class="svg">{product_svg}</div></details>')
     icons = {  # drawn, not font glyphs: every browser shows them
         "first": '<path d="M3 3h3v18H3zM13 3v18L6 12zM21 3v18l-7-9z"/>',
         "prev": '<path d="M5 3h3v18H5zM20 3v18L9 12z"/>',

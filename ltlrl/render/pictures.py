@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
     from ltlrl.verify import Certificate, Lasso
 
-__all__ = ["draw_run", "product_dot", "run_figure", "run_lasso", "run_marks", "run_title"]
+__all__ = ["draw_run", "picture_dot", "product_dot", "run_figure", "run_lasso", "run_marks", "run_title"]
 
 
 def product_dot(cert: Certificate, *, title: str | None = None) -> str:
@@ -32,6 +32,20 @@ def product_dot(cert: Certificate, *, title: str | None = None) -> str:
     from ltlrl.verify import certificate_to_dot
 
     return certificate_to_dot(cert, title=title)
+
+
+def picture_dot(cert: Certificate) -> tuple[str, str]:
+    """What ``ltlrl verify -o`` draws for ``cert``, as DOT text, and what it is, in a few words.
+
+    The product with the automaton of φ or ¬φ (:func:`product_dot`) for a deterministic system or the
+    ``surely`` notion; with slip judged by its probability, the induced Markov chain with its bottom
+    components coloured (:func:`ltlrl.verify.dot.chain_to_dot`).
+    """
+    if cert.deterministic or cert.notion == "surely":
+        return product_dot(cert), "the product of the run with the automaton"
+    from ltlrl.verify.dot import chain_to_dot
+
+    return chain_to_dot(cert), "the induced Markov chain (edge probabilities, bottom components)"
 
 
 def run_lasso(cert: Certificate) -> Lasso:

@@ -113,8 +113,11 @@ def test_slippery_pages_say_what_the_verifier_checked() -> None:
     likely = _data(page)
     assert likely["runs"][0]["verdict_text"].startswith("✗ violated: P(task and safe) = 0.972992 < 1")
     assert likely["title"] == "ledge_slip: the most probable violating run (probability 0.025)"
-    surely = _data(certificate_page(verify_run(CASES / "corridor_slip_violated", notion="surely")))
+    assert "<summary>the induced Markov chain" in page  # what ltlrl verify -o draws with slip
+    surely_page = certificate_page(verify_run(CASES / "corridor_slip_violated", notion="surely"))
+    surely = _data(surely_page)
     assert surely["runs"][0]["verdict_text"].startswith("✗ violated: some run of the Markov chain")
+    assert "<summary>the product of the run with the automaton" in surely_page
 
 
 def test_show_checks_what_verify_checks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
