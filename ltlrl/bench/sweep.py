@@ -218,8 +218,9 @@ def parse_sweep(text: str, source: str = "<sweep>", base: str | os.PathLike[str]
     )
     if sweep.n_runs > MAX_RUNS:
         raise loc.error(
-            f"the sweep has {sweep.n_runs} runs ({len(scenarios)} scenarios × "
-            f"{len(sweep.settings)} settings × {len(seeds)} seeds), more than {MAX_RUNS}: split it "
+            f"the sweep has {sweep.n_runs:,} runs ({len(scenarios)} scenarios × "
+            f"{sweep.n_runs // (len(scenarios) * len(seeds)):,} settings × {len(seeds)} seeds), more than "
+            f"{MAX_RUNS}: split it "
             "into several files",
             loc.header("cross") or loc.key(None, "seeds"),
         )
@@ -291,6 +292,8 @@ def _parse_seeds(loc: _Locator, data: Mapping[str, Any]) -> tuple[int, ...]:
     seeds = data.get("seeds", 1)
     where = loc.value(None, "seeds")
     if isinstance(seeds, int) and not isinstance(seeds, bool):
+        if seeds > MAX_RUNS:  # before range(seeds) becomes a tuple
+            raise loc.error(f"seeds = {seeds:,} seeds: a sweep has at most {MAX_RUNS} runs", where)
         if seeds < 1:
             raise loc.error(
                 f"seeds must be a positive number of seeds (0, 1, ...) or a list of seeds, got {seeds}", where
@@ -299,11 +302,11 @@ def _parse_seeds(loc: _Locator, data: Mapping[str, Any]) -> tuple[int, ...]:
     if (
         not isinstance(seeds, list)
         or not seeds
-        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
+        or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**64 for s in seeds)
     ):
         raise loc.error(
             f"seeds must be a positive integer (that many seeds: 0, 1, ...) or a non-empty list of "
-            f"non-negative integers, got {_type_name(seeds)} {seeds!r}",
+            f"non-negative integers below 2**64, got {_type_name(seeds)} {str(seeds)[:200]}",
             where,
         )
     dup = next((s for s in seeds if seeds.count(s) > 1), None)

@@ -171,6 +171,9 @@ def _balanced(depth: int) -> str:
 
 
 DEEP_X = "X " * 5000 + "goal"
+_BIG_CROSS = "\n".join(f"{k} = {list(range(1, 11))}" for k in ("max_steps", "batch_size", "replay_size",
+                                                              "q_init", "patience", "episode_length",
+                                                              "check_every"))
 DEEP_NOT = "! " * 5000 + "goal"
 U_CHAIN = " U ".join(["goal"] * 5001)
 AND_CHAIN = " & ".join(["goal"] * 5001)
@@ -733,6 +736,27 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o")],
         files={"s.toml": "a = " + "[" * 3000 + "]" * 3000 + "\n"},
         needles=("s.toml:1:", "nested 33 deep"),
+        absent=("o",),
+    ),
+    Case(
+        "sweep-seeds-1e11",
+        lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o"), "--dry-run"],
+        files={"s.toml": f'scenarios = ["{SC3}"]\nseeds = 100000000000\n'},
+        needles=("s.toml:2:9", "a sweep has at most 100000 runs"),
+        absent=("o",),
+    ),
+    Case(
+        "sweep-seed-beyond-64-bits",
+        lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o"), "--dry-run"],
+        files={"s.toml": f'scenarios = ["{SC3}"]\nseeds = [{2**64}]\n'},
+        needles=("below 2**64",),
+        absent=("o",),
+    ),
+    Case(
+        "sweep-cross-10-million-settings",
+        lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o"), "--dry-run"],
+        files={"s.toml": f'scenarios = ["{SC3}"]\nseeds = 1\n[cross]\n{_BIG_CROSS}\n'},
+        needles=("10,000,000 runs", "more than 100000"),
         absent=("o",),
     ),
     Case(
