@@ -175,6 +175,7 @@ def check_run_dir(run_dir: str | os.PathLike[str], *, force: bool = False) -> Pa
     """Validate an output folder before the work: it may not exist, be empty, or (with ``force``) be replaced.
 
     Also removes stale temporary siblings left by an earlier run into the same place that was killed.
+    A symlink stands for the folder it points to (returned): the run directory is assembled there.
 
     Raises
     ------
@@ -182,8 +183,10 @@ def check_run_dir(run_dir: str | os.PathLike[str], *, force: bool = False) -> Pa
         When it is a file, non-empty without ``force``, or cannot be created (the reason is named).
     """
     target = Path(run_dir)
-    clean_stale_temps(target)
     shown = repr(str(target))
+    if os.path.islink(target):  # a symlink (also a dangling one): the folder it names is the run dir,
+        target = Path(os.path.realpath(target))  # and the link stays (a rename onto it would fail)
+    clean_stale_temps(target)
     try:
         st = os.stat(target)
     except FileNotFoundError:

@@ -76,3 +76,19 @@ def test_a_fifo_is_written_into(tmp_path: Path) -> None:
     assert json.loads(data)["verdict"] == "certified"
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
     assert leftovers(tmp_path) == []
+
+
+def test_a_symlinked_run_directory_keeps_its_link(tmp_path: Path) -> None:
+    """``--out LINK`` (to an empty folder, or dangling): the run directory is assembled where the link
+    points and the link stays (the rename onto the link itself failed with a wrong reason)."""
+    scenario = str(ROOT / "examples" / "reach_avoid_3x3.toml")
+    (tmp_path / "empty").mkdir()
+    for name, target in (("to-empty", "empty"), ("dangling", "later")):
+        link = tmp_path / name
+        link.symlink_to(target)
+        assert main(["plan", scenario, "--out", str(link)]) == 0
+        assert link.is_symlink() and (tmp_path / target / "policy.json").is_file()
+        assert main(["plan", scenario, "--out", str(link)]) == 2  # not empty now, without --force
+        assert main(["plan", scenario, "--out", str(link), "--force"]) == 0
+        assert link.is_symlink() and main(["verify", str(link)]) == 0
+    assert leftovers(tmp_path) == []
