@@ -4,7 +4,16 @@ It reads policies only through :mod:`ltlrl.policy` and never imports :mod:`ltlrl
 the imports of every file here).
 """
 
-from ltlrl.verify.certificate import CERTIFICATE_SCHEMA, VERDICTS, Certificate, Counterexample, Lasso, Step
+from ltlrl.verify.certificate import (
+    CERTIFICATE_SCHEMA,
+    NOTIONS,
+    VERDICTS,
+    Certificate,
+    Counterexample,
+    Lasso,
+    Step,
+    upgrade_certificate,
+)
 from ltlrl.verify.check import Product, build_product, verify_policy, verify_run
 from ltlrl.verify.dot import MAX_PRODUCT_NODES, certificate_to_dot
 from ltlrl.verify.induced import MAX_INDUCED_STATES, Defect, InducedSystem, build_induced, check_policy_fits
@@ -13,6 +22,7 @@ __all__ = [
     "CERTIFICATE_SCHEMA",
     "MAX_INDUCED_STATES",
     "MAX_PRODUCT_NODES",
+    "NOTIONS",
     "VERDICTS",
     "Certificate",
     "Counterexample",
@@ -25,6 +35,7 @@ __all__ = [
     "build_product",
     "certificate_to_dot",
     "check_policy_fits",
+    "upgrade_certificate",
     "verify_policy",
     "verify_run",
 ]
