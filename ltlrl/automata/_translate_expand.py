@@ -37,6 +37,8 @@ __all__ = ["DEFAULT_MAX_STATES", "Pool", "Tgba", "build_tgba"]
 DEFAULT_MAX_STATES = 5000
 #: ... and on its edges (the work of the expansion grows with them).
 DEFAULT_MAX_EDGES = 200_000
+#: Partial products of expansions remembered per sorted prefix of a state's obligations (at most this many).
+PREFIX_MEMO_LIMIT = 20_000
 #: Syntactic implication checks give up (answer "not proved") past this nesting depth.
 IMPLIES_DEPTH = 64
 
@@ -630,6 +632,7 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
     start = canon(pool.conjuncts(root))
     if start is None:
         return None
+    prefix_memo: dict[tuple[int, ...], list[Term]] = {}
     index: dict[frozenset[int], int] = {start: 0}
     states: list[frozenset[int]] = [start]
     ev_index: dict[int, int] = {}
@@ -639,11 +642,19 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
     while i < len(states):
         state = states[i]
         i += 1
-        terms: list[Term] = [(pool.full, frozenset(), frozenset())]
-        for f in sorted(state):
-            terms = pool.product(terms, pool.expand(f))
+        # the product of the expansions of the obligations, in sorted order; states share sorted prefixes
+        # (all the subsets of F p1 & ... & F pn do), so partial products are remembered per prefix
+        order = sorted(state)
+        k = len(order)
+        while k > 0 and tuple(order[:k]) not in prefix_memo:
+            k -= 1
+        terms = prefix_memo[tuple(order[:k])] if k else [(pool.full, frozenset(), frozenset())]
+        for j in range(k, len(order)):
+            terms = pool.product(terms, pool.expand(order[j]))
             if len(terms) > max_edges:
                 _too_large(max_states, max_edges, len(states), n_edges + len(terms))
+            if j + 1 < len(order) and len(prefix_memo) < PREFIX_MEMO_LIMIT:
+                prefix_memo[tuple(order[:j + 1])] = terms
         canon_terms: list[Term] = []
         for m, n, p in terms:
             c = canon(n)
