@@ -165,7 +165,7 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
 def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: GuardAlgebra,
                limits: dict[str, Any]) -> BuchiAutomaton:
     ba, obligation = _translate_ba_classified(f, index, g, limits)
-    if _size(ba, g)[1] and ba.n > 1:  # nondeterministic: try a weak deterministic automaton
+    if ba.n > 1 and (obligation or _size(ba, g)[1]):  # try a (smaller) weak deterministic automaton
         ba = _try_weak(f, ba, index, g, limits, obligation=obligation)
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:

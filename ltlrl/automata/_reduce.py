@@ -13,7 +13,7 @@ from typing import Any
 from ltlrl._graphs import scc_ids
 from ltlrl.automata._bdd import GuardAlgebra
 
-__all__ = ["Ba", "reduce_ba", "sccs", "trim"]
+__all__ = ["Ba", "reduce_ba", "reverse_simulation", "sccs", "trim"]
 
 #: Above this many states only simulation-*equivalent* states are merged (the full preorder costs n²);
 #: deterministic automata need no more than that anyway.
@@ -188,6 +188,70 @@ def direct_simulation(ba: Ba, g: GuardAlgebra, *, preorder: bool = True) -> list
         sim = new
 
 
+def reverse_simulation(ba: Ba, g: GuardAlgebra) -> list[int]:
+    """The largest reverse (backward) direct simulation: ``sim[q]`` is the bitmask of states that
+    co-simulate ``q``.
+
+    ``q'`` co-simulates ``q`` when ``q'`` is initial if ``q`` is, accepting if ``q`` is (states on no cycle
+    count as non-accepting), and every edge ``p -m-> q`` is matched, letter by letter, by edges
+    ``p' -m'-> q'`` with ``p'`` co-simulating ``p``. Merging states that co-simulate each other keeps the
+    language (Somenzi & Bloem 2000); it is :func:`direct_simulation` on the reversed automaton, with the
+    initial state marked.
+    """
+    n = ba.n
+    comp = sccs(n, _graph(ba))
+    cyclic = _cyclic(ba, comp)
+    acc_eff = [ba.acc[q] and cyclic[q] for q in range(n)]
+    pred: list[dict[int, Any]] = [{} for _ in range(n)]
+    for q in range(n):
+        for d, m in ba.succ[q].items():
+            pred[d][q] = m
+    everyone = (1 << n) - 1
+    acc_mask = sum(1 << q for q in range(n) if acc_eff[q])
+    init = 1 << ba.initial
+    sim = [((acc_mask if acc_eff[q] else everyone) & (init if q == ba.initial else everyone)) | 1 << q
+           for q in range(n)]
+    ys = [g.aux(f"y{q}") for q in range(n)]
+    not_acc = ~g.aux("acc")
+    not_init = ~g.aux("init")
+    empty = g.false
+    while True:
+        cube: list[Any] = []
+        for d in range(n):
+            y = g.true
+            x = sim[d]
+            while x:
+                low = x & -x
+                y = y & ys[low.bit_length() - 1]
+                x ^= low
+            cube.append(y)
+        sig = []
+        for q in range(n):
+            u = empty
+            for p, m in pred[q].items():
+                u = u | (m & cube[p])
+            if not acc_eff[q]:
+                u = u & not_acc
+            if q != ba.initial:
+                u = u & not_init
+            sig.append(u)
+        new = []
+        for q in range(n):
+            s = 1 << q
+            x = sim[q] & ~s
+            sq = sig[q]
+            while x:
+                low = x & -x
+                x ^= low
+                q2 = low.bit_length() - 1
+                if (sq & ~sig[q2]) == empty:
+                    s |= low
+            new.append(s)
+        if new == sim:
+            return sim
+        sim = new
+
+
 def _equivalence(ba: Ba, g: GuardAlgebra, acc_eff: Sequence[bool], ys: Sequence[Any],
                  not_acc: Any) -> list[int]:
     """Simulation *equivalence* by signature refinement, as bitmasks of each state's class.
@@ -310,7 +374,9 @@ def reduce_ba(ba: Ba, g: GuardAlgebra) -> Ba:
         smaller = _quotient(ba, sim, g)
         if smaller is None:
             smaller = _little_brothers(ba, sim, g) if preorder else None
-            if smaller is None:
-                break
+        if smaller is None and preorder:  # nondeterministic and small: merge backward-equivalent states
+            smaller = _quotient(ba, reverse_simulation(ba, g), g)
+        if smaller is None:
+            break
         ba = normalize_acceptance(trim(smaller, g))
     return ba

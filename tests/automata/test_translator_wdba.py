@@ -29,7 +29,7 @@ def test_syntactic_obligations(text: str, obligation: bool) -> None:
 def test_obligations_skip_the_check_and_get_the_checked_automaton(monkeypatch: pytest.MonkeyPatch) -> None:
     formulas = [f for _, f, _ in spot_suite()[::2]]
     skipped = [translate_builtin(f) for f in formulas]
-    real = _builtin._translate_ba_classified
-    monkeypatch.setattr(_builtin, "_translate_ba_classified", lambda *a: (real(*a)[0], False))
+    real = _builtin._try_weak
+    monkeypatch.setattr(_builtin, "_try_weak", lambda *a, obligation: real(*a, obligation=False))
     checked = [translate_builtin(f) for f in formulas]
     assert skipped == checked
