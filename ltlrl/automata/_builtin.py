@@ -18,6 +18,8 @@ from ltlrl.ltl.formula import Atom, Formula, Not
 
 __all__ = ["translate_builtin"]
 
+#: The subset construction of the weak deterministic automaton step gives up past this many subsets.
+WDBA_LIMIT = 64
 #: The second degeneralization order is tried only when the first gives at most this many states.
 SECOND_ORDER_LIMIT = 128
 
@@ -78,7 +80,7 @@ def _try_weak(f: Formula, ba: Ba, index: dict[str, int], g: GuardAlgebra, limits
     language checked, against an automaton of ``!f`` — and not even then for a syntactic obligation, where
     the construction is exact (Dax, Eisinger & Klaedtke 2007; Spot skips the check in the same case).
     """
-    cand = wdba_candidate(ba, g, len(index))
+    cand = wdba_candidate(ba, g, len(index), limit=WDBA_LIMIT)
     if cand is None:
         return ba
     weak = reduce_ba(minimize_wdba(cand, g), g)
@@ -165,7 +167,10 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
 def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: GuardAlgebra,
                limits: dict[str, Any]) -> BuchiAutomaton:
     ba, obligation = _translate_ba_classified(f, index, g, limits)
-    if ba.n > 1 and (obligation or _size(ba, g)[1]):  # try a (smaller) weak deterministic automaton
+    # try a (smaller) weak deterministic automaton: always for a nondeterministic result, and for a
+    # deterministic syntactic obligation small enough for the subset construction (which is then the
+    # automaton itself, made weak and minimized)
+    if ba.n > 1 and (_size(ba, g)[1] or (obligation and ba.n <= WDBA_LIMIT)):
         ba = _try_weak(f, ba, index, g, limits, obligation=obligation)
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:
