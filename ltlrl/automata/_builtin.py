@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
-from ltlrl.automata._reduce import Ba, reduce_ba
+from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, reduce_ba
 from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, Tgba, build_tgba
 from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
@@ -172,6 +172,8 @@ def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: Guard
     # automaton itself, made weak and minimized)
     if ba.n > 1 and (_size(ba, g)[1] or (obligation and ba.n <= WDBA_LIMIT)):
         ba = _try_weak(f, ba, index, g, limits, obligation=obligation)
+    if ba.n > 1 and ba.n <= PREORDER_LIMIT and _size(ba, g)[1]:  # the result only (not !f's automaton)
+        ba = reduce_ba(ba, g, backward=True)
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:
         name = str(f)

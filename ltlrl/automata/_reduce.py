@@ -364,8 +364,12 @@ def _deterministic(ba: Ba, g: GuardAlgebra) -> bool:
     return True
 
 
-def reduce_ba(ba: Ba, g: GuardAlgebra) -> Ba:
-    """Trim, normalize SCC acceptance, then merge simulation-equivalent states and drop little brothers."""
+def reduce_ba(ba: Ba, g: GuardAlgebra, *, backward: bool = False) -> Ba:
+    """Trim, normalize SCC acceptance, then merge simulation-equivalent states and drop little brothers.
+
+    With ``backward``, a small nondeterministic automaton is also quotiented by reverse simulation
+    (:func:`reverse_simulation`) whenever direct simulation finds nothing more.
+    """
     ba = normalize_acceptance(trim(ba, g))
     for _ in range(4 * ba.n + 4):
         # on a deterministic automaton mutual simulation is bisimulation and there are no little brothers
@@ -374,7 +378,7 @@ def reduce_ba(ba: Ba, g: GuardAlgebra) -> Ba:
         smaller = _quotient(ba, sim, g)
         if smaller is None:
             smaller = _little_brothers(ba, sim, g) if preorder else None
-        if smaller is None and preorder:  # nondeterministic and small: merge backward-equivalent states
+        if smaller is None and preorder and backward:  # merge backward-equivalent states
             smaller = _quotient(ba, reverse_simulation(ba, g), g)
         if smaller is None:
             break
