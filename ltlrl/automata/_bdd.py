@@ -366,12 +366,16 @@ class GuardAlgebra:
         if got is not None:
             return got
         value, care = cube
-        if care.bit_count() <= 1:
+        if care & (care - 1) == 0:  # at most one literal
             got = term_formula(aps, cube)
         else:
             j = care.bit_length() - 1
             top = 1 << j
-            got = And(self._term(aps, (value & ~top, care & ~top)), literal(aps[j], bool(value & top)))
+            rest = (value & ~top, care ^ top)
+            prefix = cache.get(rest)
+            if prefix is None:
+                prefix = self._term(aps, rest)
+            got = And(prefix, literal(aps[j], bool(value & top)))
         if len(cache) > CACHE_LIMIT:
             cache.clear()
         cache[cube] = got

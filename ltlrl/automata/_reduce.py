@@ -296,6 +296,8 @@ def _equivalence(ba: Ba, g: GuardAlgebra, acc_eff: Sequence[bool], ys: Sequence[
                     if rep[q] != part[0]:
                         rep[q] = part[0]
                         changed.append(q)
+        if len(members) == n:  # every class is a single state: nothing left to split
+            break
         dirty = {p for q in changed for p in preds[q]}
     out = [0] * n
     for part in members.values():
@@ -310,8 +312,12 @@ def _quotient(ba: Ba, sim: Sequence[int], g: GuardAlgebra) -> Ba | None:
     rep = list(range(ba.n))
     merged = False
     for q in range(ba.n):
-        for q2 in range(q):
-            if rep[q2] == q2 and sim[q] >> q2 & 1 and sim[q2] >> q & 1:
+        x = sim[q] & ((1 << q) - 1)  # the lower-numbered states simulating q, in increasing order
+        while x:
+            low = x & -x
+            x ^= low
+            q2 = low.bit_length() - 1
+            if rep[q2] == q2 and sim[q2] >> q & 1:
                 rep[q] = q2
                 merged = True
                 break
