@@ -670,10 +670,10 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
                     _too_large(max_states, max_edges, len(states), n_edges + len(out))
             bits = 0
             for e in p:
-                j = ev_index.get(e)
-                if j is None:
-                    j = ev_index[e] = len(ev_index)
-                bits |= 1 << j
+                slot = ev_index.get(e)
+                if slot is None:
+                    slot = ev_index[e] = len(ev_index)
+                bits |= 1 << slot
             out.append((m, dst, bits))
         n_edges += len(out)
         if n_edges > max_edges:

@@ -50,7 +50,8 @@ def test_totals() -> None:
     ours = sum(aut(f).n_states for _, f, _ in SUITE)
     spot = sum(s for _, _, s in SUITE)
     pinned = sum(LARGER_THAN_SPOT.get(label, s) for label, _, s in SUITE)
-    assert ours <= pinned and ours <= 1232  # 1280 before the BDD rewrite, 1260 before co-simulation; Spot 1206
+    # 1280 before the BDD rewrite, 1260 before co-simulation; Spot 1206
+    assert ours <= pinned and ours <= 1232
     assert spot == 1206
 
 
