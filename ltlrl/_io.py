@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
+import gc
 import hashlib
 import json
 import math
@@ -193,8 +194,53 @@ def check_output_file(path: str | os.PathLike[str]) -> Path:
         st = _stat(target)
         if st is not None and stat.S_ISDIR(st.st_mode):
             raise _output_error("write", target, "it is a directory (give a file name)")
-    _check_parent_writable(target, "write")
+        if _direct(target, st):  # /dev/null, /dev/stdout, a FIFO: written into, not replaced
+            if not os.access(target, os.W_OK):
+                raise _output_error("write", target, "permission denied")
+            return target
+    _check_parent_writable(_final(target), "write")
     return target
+
+
+def _direct(target: Path, st: os.stat_result | None) -> bool:
+    """Whether ``target`` is written straight into instead of replaced by a rename: an existing file that is
+    not a regular file (a device such as /dev/null, a FIFO, a socket), or anything under /dev or /proc
+    (``/dev/stdout`` is the terminal, a pipe or the file the shell redirected it to: renaming over it would
+    replace the link itself, and as root even a device node)."""
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        return True
+    return str(target.absolute()).startswith(("/dev/", "/proc/"))
+
+
+_OWN_FD = re.compile(r"/(?:dev/fd|proc/self/fd)/(\d+)")
+
+
+def _write_direct(target: Path, data: bytes) -> None:
+    """Write into a device or FIFO; ``/dev/stdout``-like names use the process's own descriptor, after
+    what was printed, so the output lands where the shell sent stdout (a pipe, a redirected file)."""
+    name = str(target.absolute())
+    fd = {"/dev/stdout": 1, "/dev/stderr": 2}.get(name)
+    m = _OWN_FD.fullmatch(name)
+    if m is not None:
+        fd = int(m.group(1))
+    if fd is None:
+        with open(target, "wb") as fh:  # no temporary sibling next to a device; not atomic, by nature
+            fh.write(data)
+        return
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _final(target: Path) -> Path:
+    """The file a symlink ``target`` points to (a write replaces that file and keeps the link), else
+    ``target``."""
+    if not os.path.islink(target):
+        return target
+    return Path(os.path.realpath(target))
 
 
 def _is_dir(target: Path) -> bool:
@@ -289,19 +335,25 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` via a temporary sibling and a rename (creating missing parent folders).
 
     A crash, an interrupt or a full disk leaves either the old file or the new one, never a half-written
-    file; the temporary file is removed on failure.
+    file; the temporary file is removed on failure. A symlink stays a symlink (the file it points to is
+    replaced); a device, FIFO or anything under /dev and /proc (``/dev/null``, ``/dev/stdout``) is written
+    into directly, never replaced.
 
     Raises
     ------
     OutputError
         Naming the path and the reason (read-only, no space, it is a directory, a parent is a file, ...).
     """
-    target = Path(path)
+    given = Path(path)
     tmp: Path | None = None
-    with output_errors(target):
-        st = _stat(target)
+    with output_errors(given):
+        st = _stat(given)
         if st is not None and stat.S_ISDIR(st.st_mode):
-            raise _output_error("write", target, "it is a directory (give a file name)")
+            raise _output_error("write", given, "it is a directory (give a file name)")
+        if _direct(given, st):
+            _write_direct(given, data)
+            return
+        target = _final(given)  # through a symlink: its file is replaced, the link stays
         target.parent.mkdir(parents=True, exist_ok=True)
         clean_stale_temps(target)
         tmp = _temp_path(target, suffix=".tmp")
@@ -532,7 +584,10 @@ def _reject_constant(name: str) -> Any:
 
 
 def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
+    out = dict(pairs)
+    if len(out) == len(pairs):  # the common case, at C speed
+        return out
+    out = {}
     for k, v in pairs:
         if k in out:
             raise ValueError(f"duplicate key {k!r} in a JSON object")
@@ -558,6 +613,8 @@ def read_json(path: str | os.PathLike[str], *, what: str, max_bytes: int,
     ValueError: ('NaN is not valid JSON (JSON has no NaN or Infinity)', 1, 7)
     """
     text = read_text(path, what=what, max_bytes=max_bytes, error=error)
+    collecting = gc.isenabled()
+    gc.disable()  # JSON has no cycles: the collector's passes over millions of new lists tripled the time
     try:
         return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
@@ -571,6 +628,9 @@ def read_json(path: str | os.PathLike[str], *, what: str, max_bytes: int,
                 line, col = text.count("\n", 0, at) + 1, at - text.rfind("\n", 0, at)
                 raise error(str(exc), line, col) from None
         raise error(str(exc)) from None
+    finally:
+        if collecting:
+            gc.enable()
 
 
 def _size(n: int) -> str:

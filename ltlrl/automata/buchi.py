@@ -10,7 +10,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from ltlrl._graphs import scc_ids as _scc_ids
-from ltlrl.automata._bdd import GuardAlgebra, algebra, check_guard
+from ltlrl.automata._bdd import GuardAlgebra, algebra, bdd_work, check_guard
 from ltlrl.errors import AutomatonTooLarge, InvalidAutomatonError
 from ltlrl.ltl.formula import Formula
 
@@ -140,7 +140,8 @@ class BuchiAutomaton:
         edges: tuple[tuple[Any, ...], ...] = tuple(tuple(e) for e in self.edges)
         index = {ap: j for j, ap in enumerate(aps)}
         checked: set[int] = set()
-        for k, e in enumerate(edges):
+        # edges built by from_guard_bdds are (int, Formula, int) triples over the states by construction
+        for k, e in enumerate(() if _TRUSTED.get() else edges):
             if len(e) != 3:
                 raise InvalidAutomatonError(f"edge #{k} {_show_edge(e)} is not a (src, guard, dst) triple")
             src, guard, dst = e
@@ -164,6 +165,7 @@ class BuchiAutomaton:
             raise InvalidAutomatonError(f"name must be a string, got {type(self.name).__name__}")
 
     @classmethod
+    @bdd_work
     def from_guard_bdds(cls, aps: Sequence[str], n_states: int, initial: int, accepting: Iterable[int],
                         pairs: Mapping[tuple[int, int], Any], name: str = "", *,
                         guards: GuardAlgebra | None = None) -> BuchiAutomaton:
@@ -208,6 +210,7 @@ class BuchiAutomaton:
         got = self._cache("_g_cache")
         return got if got is not None else self._put("_g_cache", algebra())
 
+    @bdd_work
     def pair_guards(self) -> dict[tuple[int, int], Any]:
         """``{(src, dst): BDD}``: the union of the guards from ``src`` to ``dst`` (if satisfiable).
 
@@ -296,6 +299,7 @@ class BuchiAutomaton:
         """
         return SuccessorRows(self)
 
+    @bdd_work
     def max_branching(self) -> int:
         """The largest number of successors of any state on any one letter (0 without edges).
 
@@ -400,6 +404,7 @@ class BuchiAutomaton:
 
     # -- properties ------------------------------------------------------------------------------------------
 
+    @bdd_work
     def is_deterministic(self) -> bool:
         """At most one successor per state and letter."""
         got = self._cache("_det_cache")
@@ -418,6 +423,7 @@ class BuchiAutomaton:
             self._put("_det_cache", got)
         return bool(got)
 
+    @bdd_work
     def is_complete(self) -> bool:
         """At least one successor per state and letter."""
         g = self._guards
@@ -576,10 +582,12 @@ class BuchiAutomaton:
         new = tuple(sorted(set(aps) | set(self.aps)))
         return BuchiAutomaton(new, self.n_states, self.initial, self.accepting, self.edges, self.name)
 
+    @bdd_work
     def _satisfiable(self, guard: Formula) -> bool:
         g = self._guards
         return g.from_formula(guard, self._ap_index) != g.false
 
+    @bdd_work
     def complement_guard(self, q: int) -> Formula:
         """The letters on which ``q`` has no successor, as a formula (``false`` when ``q`` is complete)."""
         g = self._guards
@@ -682,12 +690,13 @@ class BuchiAutomaton:
 
     def to_dot(self, *, title: str | None = None, highlight_states: Iterable[int] = (),
                highlight_edges: Iterable[tuple[int, int]] = (),
-               levels: Mapping[int, int | None] | None = None, id_prefix: str | None = None) -> str:
+               levels: Mapping[int, int | None] | None = None, id_prefix: str | None = None,
+               factor: bool | None = None) -> str:
         """DOT text in Spot's visual conventions (see :func:`ltlrl.automata.dot.to_dot`)."""
         from ltlrl.automata.dot import to_dot
 
         return to_dot(self, title=title, highlight_states=highlight_states, highlight_edges=highlight_edges,
-                      levels=levels, id_prefix=id_prefix)
+                      levels=levels, id_prefix=id_prefix, factor=factor)
 
     def _repr_svg_(self) -> str | None:
         """SVG for Jupyter; None and a warning saying what to install when Graphviz's dot is missing."""
