@@ -191,10 +191,14 @@ def build_induced(world: GridWorld, policy: Policy, *, max_states: int = MAX_IND
             code = letter_cache[bits] = aut.letter_index(world.label_set(bits))
         return code
 
+    mem_cache: dict[tuple[int, int], tuple[int, ...]] = {}
+
     def mem_next(
         cells: tuple[int, ...], act: tuple[int, ...], m: int, bits: int
     ) -> tuple[int | None, tuple[int, ...]]:
-        succ = succ_table[m][letter(bits)]
+        succ = mem_cache.get((m, bits))
+        if succ is None:
+            succ = mem_cache[(m, bits)] = tuple(succ_table[m][letter(bits)])
         if len(succ) == 1:
             return succ[0], succ
         if not succ:
@@ -210,6 +214,7 @@ def build_induced(world: GridWorld, policy: Policy, *, max_states: int = MAX_IND
     move = world.move.tolist()
     slip = world.slip > 0.0
     label = world.label
+    dist_cache: dict[tuple[tuple[int, ...], tuple[int, ...]], list[tuple[float, tuple[int, ...], int]]] = {}
 
     cells_l: list[tuple[int, ...]] = []
     active_l: list[tuple[int, ...]] = []
@@ -272,15 +277,21 @@ def build_induced(world: GridWorld, policy: Policy, *, max_states: int = MAX_IND
         else:
             joint = act
         chosen_l.append(joint)
-        actions = [act_tab[i][cells[i]][joint[i]] for i in range(n)]
-        if slip:
-            outcomes = world.step_distribution(cells, actions)
-        else:
-            outcomes = [(1.0, tuple(move[cells[i]][actions[i]] for i in range(n)))]
+        actions = tuple(act_tab[i][cells[i]][joint[i]] for i in range(n))
+        outcomes = dist_cache.get((cells, actions))
+        if outcomes is None:  # the same cells and moves recur with other memory states and options
+            if slip:
+                raw = world.step_distribution(cells, actions)
+            else:
+                raw = [(1.0, tuple(move[cells[i]][actions[i]] for i in range(n)))]
+            outcomes = []
+            for p, nc_raw in raw:
+                nc_t = tuple(int(c) for c in nc_raw)
+                outcomes.append((p, nc_t, label(cells, nc_t)))
+            if slip:  # a single lasso rarely repeats a (cells, moves) pair: keep its memory small
+                dist_cache[(cells, actions)] = outcomes
         out: list[tuple[int, int, float]] = []
-        for p, nc in outcomes:
-            nc = tuple(int(c) for c in nc)
-            bits = label(cells, nc)
+        for p, nc, bits in outcomes:
             nact = tuple(-1 if term_tab[i][nc[i]][joint[i]] else joint[i] for i in range(n))
             m2, succ = mem_next(nc, nact, m, bits)
             if m2 is None:
