@@ -38,7 +38,14 @@ from ltlrl.policy import Policy, policy_sha256, read_policy
 from ltlrl.verify._graph import best_lasso
 from ltlrl.verify.certificate import NOTIONS, Certificate, Counterexample, Lasso, Step
 from ltlrl.verify.induced import MAX_INDUCED_STATES, Defect, InducedSystem, build_induced, check_policy_fits
-from ltlrl.verify.probability import TOLERANCE, Solved, chain_of, formula_probability, most_probable_path
+from ltlrl.verify.probability import (
+    LU_MAX_UNKNOWNS,
+    TOLERANCE,
+    Solved,
+    chain_of,
+    formula_probability,
+    most_probable_path,
+)
 
 __all__ = ["SECOND_OPINION_MAX", "Product", "build_product", "clear_translation_cache", "safety_formula",
            "verify_policy", "verify_run"]
@@ -645,7 +652,9 @@ def _probabilities(
         qual = {k: v.qualitative for k, v in solved.items() if v is not None}
         method = ("limit-deterministic" if any(v is not None and v.route.startswith("limit") for v in
                                                 solved.values()) else "deterministic") + \
-            " automaton product, bottom SCCs, sparse LU"
+            " automaton product, bottom SCCs, " + (
+                "sparse LU" if all(v is None or v.unknowns <= LU_MAX_UNKNOWNS for v in solved.values())
+                else "ILU-preconditioned BiCGSTAB (sparse LU if it stalls)")
     else:
         det = {"task": complete and accepts, "safe": complete and invariants_hold, "both": surely}
         values = {k: 1.0 if ok else 0.0 for k, ok in det.items()}

@@ -20,7 +20,9 @@ as in Storm and PRISM, graph analysis decides the qualitative part and a sparse 
 
 In both cases the nodes that cannot reach an accepting BSCC have probability 0, those that cannot reach a
 node of probability 0 have probability 1 (graph analysis: "almost surely" needs no arithmetic), and the
-others solve ``(I - A) x = b`` (scipy's sparse LU, residual checked against :data:`TOLERANCE`); chains
+others solve ``(I - A) x = b`` (scipy's sparse LU; above :data:`LU_MAX_UNKNOWNS` unknowns BiCGSTAB with
+an incomplete-LU preconditioner, the LU again if it stalls; the residual checked against
+:data:`TOLERANCE`); chains
 with at most :data:`EXACT_MAX_UNKNOWNS` unknowns are also solved in exact rationals (:mod:`fractions`).
 A run that stops (a defect of the policy) fails. docs/verification.md has the worked example.
 
@@ -41,7 +43,7 @@ from fractions import Fraction
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import LinearOperator, bicgstab, spilu, spsolve
 
 from ltlrl.automata import BuchiAutomaton
 from ltlrl.automata.ldba import MAX_LDBA_STATES, _breakpoint_ldba, accepting_part, to_semi_deterministic
@@ -50,6 +52,7 @@ from ltlrl.verify.induced import InducedSystem
 
 __all__ = [
     "EXACT_MAX_UNKNOWNS",
+    "LU_MAX_UNKNOWNS",
     "MAX_PRODUCT_NODES",
     "ROUTES",
     "TOLERANCE",
@@ -63,6 +66,9 @@ __all__ = [
 #: Largest accepted residual ``max |(I - A) x - b|`` of the float solve (else iterative refinement, then
 #: an :class:`~ltlrl.errors.InconsistencyError`).
 TOLERANCE = 1e-9
+
+#: Systems with more unknowns are solved by ILU-preconditioned BiCGSTAB first (sparse LU below).
+LU_MAX_UNKNOWNS = 200_000
 
 #: Systems with at most this many unknowns are also solved in exact rationals.
 EXACT_MAX_UNKNOWNS = 150
@@ -351,13 +357,7 @@ def _reach(
     a = sub[:, idx]
     b = np.asarray(sub[:, np.flatnonzero(one)].sum(axis=1)).ravel()
     lhs = (sp.identity(len(idx), format="csc") - a).tocsc()
-    x = np.atleast_1d(spsolve(lhs, b))
-    res = float(np.max(np.abs(lhs @ x - b))) if len(idx) else 0.0
-    for _ in range(3):  # iterative refinement
-        if res <= TOLERANCE * 1e-3:
-            break
-        x = x + np.atleast_1d(spsolve(lhs, b - lhs @ x))
-        res = float(np.max(np.abs(lhs @ x - b)))
+    x, res = _solve(lhs, b)
     if not res <= TOLERANCE:
         raise InconsistencyError(
             f"the linear system of the probability ({len(idx)} unknowns) was solved "
@@ -374,6 +374,35 @@ def _reach(
                 f"({exact}) differ by more than {TOLERANCE:g}"
             )
     return value, exact, "between", res, len(idx), zero, one
+
+
+def _lu(lhs: sp.csc_matrix, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """Sparse LU (SuperLU) with up to three steps of iterative refinement."""
+    x = np.atleast_1d(spsolve(lhs, b))
+    res = float(np.max(np.abs(lhs @ x - b))) if len(b) else 0.0
+    for _ in range(3):
+        if res <= TOLERANCE * 1e-3:
+            break
+        x = x + np.atleast_1d(spsolve(lhs, b - lhs @ x))
+        res = float(np.max(np.abs(lhs @ x - b)))
+    return x, res
+
+
+def _solve(lhs: sp.csc_matrix, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """``x`` with ``lhs x = b`` and its residual: sparse LU up to :data:`LU_MAX_UNKNOWNS` unknowns, beyond
+    (where the LU's fill-in grows faster than linear) BiCGSTAB preconditioned with an incomplete LU; the
+    LU again when that does not reach the tolerance."""
+    if len(b) > LU_MAX_UNKNOWNS:
+        try:
+            ilu = spilu(lhs, drop_tol=1e-3, fill_factor=10)
+            pre = LinearOperator(lhs.shape, matvec=ilu.solve)
+            x, _info = bicgstab(lhs, b, M=pre, rtol=1e-13, atol=TOLERANCE * 1e-4, maxiter=1000)
+            res = float(np.max(np.abs(lhs @ x - b)))
+            if res <= TOLERANCE * 1e-2:
+                return x, res
+        except (RuntimeError, MemoryError):  # a singular incomplete factor: the complete one below
+            pass
+    return _lu(lhs, b)
 
 
 def _table(

@@ -223,3 +223,16 @@ def test_cli_draws_the_chain(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     surely = tmp_path / "product.dot"
     assert main(["verify", *RA, "--surely", "-o", str(surely)]) == 1
     assert surely.read_text(encoding="utf-8").startswith("digraph product {")
+
+
+def test_iterative_solver_equals_the_lu(monkeypatch: pytest.MonkeyPatch) -> None:
+    import ltlrl.verify.probability as prob
+
+    sc = load_scenario(EXAMPLES / "slippery_reach_avoid.toml")
+    system = build_induced(GridWorld.from_scenario(sc), read_policy(EXAMPLES / "policies" /
+                                                                     "slippery_reach_avoid.json"))
+    aut = translate(sc.formula, backend="builtin")
+    lu = formula_probability(chain_of(system), aut, exact_max=0)
+    monkeypatch.setattr(prob, "LU_MAX_UNKNOWNS", 5)  # the ILU-preconditioned BiCGSTAB route
+    it = formula_probability(chain_of(system), aut, exact_max=0)
+    assert lu.unknowns > 5 and abs(lu.value - it.value) <= 1e-12 and it.residual <= 1e-9
