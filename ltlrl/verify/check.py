@@ -682,8 +682,8 @@ def _probabilities(
                         f"({t}, {sf})")
     second = None
     first = solved.get("both")
-    if first is not None and first.route.startswith("deterministic") and \
-            first.product_states <= SECOND_OPINION_MAX:
+    if first is not None and first.route.startswith("deterministic") and not system.deterministic and \
+            first.product_states <= SECOND_OPINION_MAX:  # a single lasso has the verdict as its check
         try:
             other: Solved | None = formula_probability(
                 chain, _translate(formulas["both"], backend), route="breakpoint",
