@@ -6,6 +6,8 @@
    with Debian's ``lbt`` (when installed) beside them, and a formula too large to translate, refused.
 3. Family sweeps up to 20 propositions, time vs n, ltlrl vs ``lbt`` (picture: docs/img/translate_sweeps.png).
 4. 100 random formulas (4 APs, depth <= 5, every operator), drawn with a fixed seed.
+5. (``--sections dwyer``, not by default) the 55 Dwyer patterns cold, in fresh processes, head to head with
+   other versions' source trees (``--against DIR``, e.g. ``git archive 6e250f6 ltlrl | tar -x -C DIR``).
 
 Usage::
 
@@ -374,6 +376,47 @@ def random_section(n: int, seed: int, repeat: int) -> None:
     print(f"\nDeterministic: {sum(r[3] for r in rand)}/{len(rand)}.\n")
 
 
+_DWYER_COLD = """
+import statistics, sys, time
+from ltlrl.automata._builtin import translate_builtin
+from ltlrl.ltl import parse
+translate_builtin(parse("F a & G(b -> X c)"))
+times = []
+for text in sys.argv[1:]:
+    f = parse(text)
+    c0 = time.process_time()
+    translate_builtin(f)
+    times.append(time.process_time() - c0)
+print(statistics.median(times))
+"""
+
+
+def dwyer_section(rounds: int, against: list[str]) -> None:
+    """Cold head-to-head on the 55 dac patterns: per round, one fresh process per version (this checkout and
+    each ``--against`` source tree, put first on PYTHONPATH), each translating every pattern once."""
+    from ltlrl.automata.patterns import pattern
+
+    texts = [to_string(pattern("dac", n)) for n in range(1, 56)]
+    versions = [("this checkout", None), *((path, path) for path in against)]
+    results: dict[str, list[float]] = {name: [] for name, _ in versions}
+    for _ in range(rounds):
+        for name, path in versions:
+            env = dict(os.environ)
+            if path is not None:
+                env["PYTHONPATH"] = path + os.pathsep + env.get("PYTHONPATH", "")
+            res = subprocess.run([sys.executable, "-c", _DWYER_COLD, *texts], capture_output=True, text=True,
+                                 env=env, timeout=600, check=True)
+            results[name].append(float(res.stdout.split()[-1]))
+    print(f"### The 55 Dwyer patterns, cold, {rounds} interleaved rounds\n")
+    print("| version | median of the rounds' median CPU ms | ratio to this checkout (median per round) |")
+    print("|---|---:|---:|")
+    mine = results["this checkout"]
+    for name, _ in versions:
+        ratio = statistics.median(a / b for a, b in zip(results[name], mine, strict=True))
+        print(f"| {name} | {statistics.median(results[name]) * 1000:.2f} | {ratio:.2f} |")
+    print()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=1,
@@ -384,7 +427,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lbt-timeout", type=float, default=60.0, help="lbt's time limit per formula (s)")
     parser.add_argument("--no-plot", action="store_true", help="do not write docs/img/translate_sweeps.png")
     parser.add_argument("--sections", default="families,targets,sweeps,random",
-                        help="comma-separated subset of: families, targets, sweeps, random")
+                        help="comma-separated subset of: families, targets, sweeps, random, dwyer")
+    parser.add_argument("--rounds", type=int, default=12, help="rounds of the dwyer section")
+    parser.add_argument("--against", action="append", default=[],
+                        help="dwyer section: a source tree of another version (the folder holding ltlrl/)")
     args = parser.parse_args(argv)
     sections = set(args.sections.split(","))
     print(f"Command: `python bench/translate_bench.py --repeat {args.repeat} --seed {args.seed} "
@@ -400,6 +446,8 @@ def main(argv: list[str] | None = None) -> int:
         sweeps_section(args.budget, min(args.lbt_timeout, args.budget * 2), plot)
     if "random" in sections:
         random_section(args.random, args.seed, args.repeat)
+    if "dwyer" in sections:
+        dwyer_section(args.rounds, args.against)
     if not ok:
         print(f"FAIL: a target took >= {TARGET_S:.0f} s of CPU, grew, or the huge formula was not refused")
         return 1
