@@ -124,6 +124,8 @@ def iter_results(
 def _worker_loop(conn: Connection) -> None:
     """A local worker process: run the specs the driver sends until it sends None."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle: it stops us
+    for sig in (signal.SIGTERM, signal.SIGHUP):  # the driver's terminate(): end at once, quietly (the
+        signal.signal(sig, signal.SIG_DFL)  # forked copy of the command line's handler would raise)
     try:
         while (msg := conn.recv()) is not None:
             i, spec = msg
@@ -255,7 +257,11 @@ def read_rows(path: str | os.PathLike[str], *, partial_last_line: bool = False) 
     """
     from ltlrl.errors import LtlrlError
 
-    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise LtlrlError(f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start}); "
+                         "expected the results.jsonl rows ltlrl writes") from None
     rows: list[Row] = []
     for n, line in enumerate(lines, start=1):
         if not line.strip():

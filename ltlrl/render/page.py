@@ -206,7 +206,7 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
         Without Graphviz's ``dot`` or matplotlib.
     """
     from ltlrl.render.notebook import figure_svg
-    from ltlrl.render.pictures import product_dot, run_figure, run_lasso
+    from ltlrl.render.pictures import picture_dot, run_figure, run_lasso
     from ltlrl.verify.dot import certificate_automaton
 
     if cert.induced_system is None:
@@ -225,18 +225,23 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
     levels = _levels_if_meaningful(aut)
     forbidden = [k[1:] for k in cert.invariants]
     cex = cert.counterexample
+    summary = cert.explain().splitlines()[0]  # the verifier's own verdict, in its own words
     if cert.certified or cex is None:
-        verdict, text = "certified", f"✓ certified: every run of the policy satisfies {cert.formula}"
-        if cert.plan_cost is not None:
+        verdict, text = "certified", f"✓ {summary}"
+        if cert.plan_cost is not None and cert.deterministic:
             text += f" (prefix {cert.plan_cost[0]} + cycle {cert.plan_cost[1]} steps)"
         bad, bad_text, bad_loop = None, "", False
         fixed = [s.automaton for s in steps] if lasso.automaton_of == "phi" else None
-        name = "the certified run"
+        name = "the certified run" if cert.deterministic else "a run of the certified policy (one path)"
     else:
-        verdict, text = "violated", f"✗ violated: {cex.reason}"
+        verdict, text = "violated", f"✗ {summary}"
         bad = next((k for k, s in enumerate(steps) if s.t == cex.at), None) if cex.at is not None else None
         bad_text, bad_loop, fixed = cex.reason, cex.kind == "task", None
         name = "the counterexample"
+        if cex.probability is not None:  # a Markov chain's most probable violating prefix
+            from ltlrl.verify.certificate import format_probability
+
+            name = f"the most probable violating run (probability {format_probability(cex.probability)})"
     run = _run_data(aut, letters, loop=loop, fixed=fixed, levels=levels, name=name, verdict=verdict,
                     verdict_text=text, positions=[s.positions for s in steps],
                     options=[s.options for s in steps], forbidden=forbidden, bad=bad, bad_text=bad_text,
@@ -245,7 +250,8 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
     aut_svg = _automaton_svg(aut, f"automaton of φ = {cert.formula}", levels)
     from ltlrl.render.notebook import dot_svg
 
-    product = dot_svg(product_dot(cert))
+    product_text, product_what = picture_dot(cert)  # what ltlrl verify -o draws
+    product = dot_svg(product_text)
     data = {
         "title": title or f"{cert.scenario_name}: {name}",
         "task": cert.formula,
@@ -256,6 +262,7 @@ def certificate_page(cert: Certificate, *, title: str | None = None) -> str:
         "automaton": {"prefix": _AUT, "of": "φ"},
         "interval_ms": PAGE_INTERVAL_MS,
         "runs": [run],
+        "product_what": product_what,
     }
     return _html(data, grid_svg=grid_svg, aut_svg=aut_svg,
                  product_svg=inline_svg(product) if product else None)
@@ -335,6 +342,13 @@ def _legend(data: dict[str, Any]) -> str:
     return "\n".join([*parts, keys])
 
 
+#: The button of a picture pane that shows it over the whole window (the page goes on stepping under it:
+#: the keys still work, and the zoomed pane says the step and the letter; Escape or the button again closes).
+_ZOOM = ('<span class="zoom-status" aria-hidden="true"></span>'
+         '<button type="button" class="zoom" aria-pressed="false" title="show this picture over the whole '
+         'window (Esc closes)">⤢ enlarge</button>')
+
+
 def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_svg: str | None) -> str:
     esc = html.escape
     payload = json.dumps(data, ensure_ascii=False, separators=(",", ":")).replace("</", "<\\/")
@@ -346,7 +360,7 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
     grid = ""
     robots = ""
     if grid_svg is not None:
-        grid = (f'<section class="pane" id="grid-pane"><h2>the grid at step t</h2>'
+        grid = (f'<section class="pane" id="grid-pane"><h2>the grid at step t{_ZOOM}</h2>'
                 f'<div class="svg">{grid_svg}</div></section>')
         robots = ('<div><span class="label">robots (cell, option they run next)</span><ul id="robots">' +
                   "".join(
@@ -355,10 +369,13 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
             for i, (n, c) in enumerate(zip(data["agents"], data["colours"], strict=True))) + "</ul></div>")
     invariants = "".join(f'<li data-prop="{esc(p)}"><span class="mark">✓</span> !{esc(p)}</li>'
                          for p in data["invariants"])
+    no_invariants = "" if data["invariants"] else (  # a formula's page has none, and hides the box
+        '<span id="no-invariants">none: no proposition is forbidden on its own (the task says it all)</span>')
     product = ""
     if product_svg is not None:
-        product = ('<details id="product"><summary>the product of the run with the automaton '
-                   f'(<code>ltlrl verify -o</code>)</summary><div class="svg">{product_svg}</div></details>')
+        what = esc(data.get("product_what", "the product of the run with the automaton"))
+        product = (f'<details id="product"><summary>{what} (<code>ltlrl verify -o</code>)</summary>'
+                   f'<div class="svg">{product_svg}</div></details>')
     icons = {  # drawn, not font glyphs: every browser shows them
         "first": '<path d="M3 3h3v18H3zM13 3v18L6 12zM21 3v18l-7-9z"/>',
         "prev": '<path d="M5 3h3v18H5zM20 3v18L9 12z"/>',
@@ -382,16 +399,17 @@ def _html(data: dict[str, Any], *, grid_svg: str | None, aut_svg: str, product_s
 <div class="stage{' no-grid' if grid_svg is None else ''}">
 {grid}
 <div class="side">
-<section class="pane" id="aut-pane"><h2>the automaton of φ: the current state, the edge just taken</h2>
+<section class="pane" id="aut-pane"><h2>automaton of φ: current state, edge just taken{_ZOOM}</h2>
 <div class="svg">{aut_svg}</div></section>
+<div id="failure" role="alert" hidden></div>
 <section id="status" aria-live="polite">
 <div><span class="label">time step</span><span id="time"></span><br><span id="loopnote"></span></div>
 <div><span class="label">letter just read</span><span id="letter"></span></div>
 <div><span class="label">automaton of φ</span><span id="state"></span></div>
-<div><span class="label">invariants at this step</span><ul id="invariants">{invariants}</ul></div>
+<div{'' if data["grid"] else ' hidden'}><span class="label">invariants at this step</span>
+<ul id="invariants">{invariants}</ul>{no_invariants}</div>
 {robots}
 </section>
-<div id="failure" role="alert" hidden></div>
 </div>
 </div>
 <nav id="controls" aria-label="step through the run">

@@ -1,14 +1,16 @@
-"""``kill -9`` and Ctrl-C at sampled moments of ``ltlrl learn`` (issue 13, items 5 and 6).
+"""``kill -9``, Ctrl-C, SIGTERM and SIGHUP at sampled moments of ``ltlrl learn`` (issue 13, items 5, 6).
 
 After every trial the run directory is absent, the previous complete run, or a complete new one;
 ``ltlrl verify`` gives a clean verdict on it; an interrupt always ends with exit code 130 and one line
-(no traceback); and the next run into the same place leaves no temporary folder behind. Each test run
-samples a few moments over the whole command (start-up, learning, the write phase with its pictures and
-the planner); ``bench/hardening_bench.py --trials 120`` runs the long seeded version of the same trial.
+(no traceback), SIGTERM with 143 and SIGHUP with 129 the same way; and the next run into the same place
+leaves no temporary folder behind. Each test run samples a few moments over the whole command (start-up,
+learning, the write phase with its pictures and the planner); ``bench/hardening_bench.py --trials 120``
+runs the long seeded version of the same trial.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -66,16 +68,17 @@ def check_trial(out: Path, code: int, err: str, sig: int, previous: bytes | None
     assert "Traceback" not in err, err
     if code == -signal.SIGKILL:
         assert sig == signal.SIGKILL
-    elif code == 130:
-        assert sig == signal.SIGINT
+    elif code in (130, 143, 129):  # Ctrl-C, SIGTERM, SIGHUP: the same clean stop, one line
+        assert code == (130 if sig == signal.SIGINT else 128 + sig), (code, sig)
         assert [line for line in err.splitlines() if line.strip()][-1].startswith("ltlrl"), err
-        assert "interrupted" in err, err
+        assert ("interrupted" if sig == signal.SIGINT else signal.Signals(sig).name) in err, err
+        assert "internal error" not in err, err
     else:
         assert code in (0, 1), (code, err)  # the command had finished before the signal arrived
     state = run_state(out)
     if state == "complete" and previous is not None and (out / "run.json").read_bytes() == previous:
         return "previous"
-    if state == "complete" and code == 130:
+    if state == "complete" and code in (130, 143, 129):
         assert json.loads((out / "run.json").read_text())["interrupted"] is True
     return state
 
@@ -98,7 +101,8 @@ def timing(tmp_path_factory: pytest.TempPathFactory) -> tuple[float, float, Path
 # Moments as fractions of the run after start-up: early learning, the middle, the write phase (pictures and
 # the planner take the last part of a short run), and the very end.
 MOMENTS = [(0.05, signal.SIGINT, False, 1), (0.35, signal.SIGKILL, True, 1), (0.6, signal.SIGINT, True, 2),
-           (0.8, signal.SIGKILL, False, 1), (0.92, signal.SIGINT, False, 1)]
+           (0.8, signal.SIGKILL, False, 1), (0.92, signal.SIGINT, False, 1), (0.5, signal.SIGTERM, True, 1),
+           (0.85, signal.SIGHUP, False, 1)]
 
 
 @pytest.mark.parametrize("fraction, sig, force, repeat", MOMENTS,
@@ -142,3 +146,70 @@ def test_two_writers_never_replace_each_other(tmp_path: Path) -> None:
     seeds = {json.loads((d / "run.json").read_text())["seed"] for d in tmp_path.iterdir() if d.is_dir()}
     assert len(seeds) == len([d for d in tmp_path.iterdir() if d.is_dir()])  # no run replaced another
     assert leftovers(tmp_path) == []
+
+
+def test_an_ignored_signal_stays_ignored(tmp_path: Path) -> None:
+    """A job whose parent ignores SIGINT (``cmd &`` in a script, ``trap '' INT``) or SIGHUP (``nohup``) is
+    immune to them by design: ltlrl must not install its handler over ``SIG_IGN``."""
+    out = tmp_path / "run"
+    script = 'trap "" INT HUP; exec "$@"'
+    proc = subprocess.Popen(["sh", "-c", script, "sh", *_cmd(out, "--no-plots")], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, env=_env())
+    sent = 0
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+        with contextlib.suppress(ProcessLookupError):
+            proc.send_signal(signal.SIGHUP if sent % 2 else signal.SIGINT)
+            sent += 1
+    _, err = proc.communicate(timeout=120)
+    assert sent >= 3  # the signals landed during the run (start-up, learning, saving)
+    assert proc.returncode == 0, err
+    assert "interrupted" not in err and "Traceback" not in err, err
+    assert json.loads((out / "run.json").read_text())["interrupted"] is False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupt_inside_exec_keeps_the_exit_code(sig: signal.Signals, tmp_path: Path) -> None:
+    """A signal landing inside ``exec(str)`` (dataclasses build their methods so: it happens during
+    imports) must still give 130/143 under ``python -m``, not a death by SIGINT at exit (CPython marks such
+    an interrupt as unhandled even when ltlrl caught it, and ``-m`` then ends the process by SIGINT)."""
+    (tmp_path / "inject_exec.py").write_text(
+        "import sys, ltlrl.cli.translate as t\n"
+        "def run(args):\n"
+        f"    exec('import os, signal\\nos.kill(os.getpid(), {int(sig)})\\nfor _ in range(10**7): pass')\n"
+        "    return 0\n"
+        "t.run = run\n"
+        "from ltlrl.cli import main\n"
+        "sys.exit(main())\n"
+    )
+    env = {**_env(), "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-m", "inject_exec", "translate", "F a"], capture_output=True,
+                          text=True, env=env, timeout=120, cwd=tmp_path)
+    assert proc.returncode == (130 if sig == signal.SIGINT else 128 + sig), proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        "ltlrl translate: " + ("interrupted" if sig == signal.SIGINT else "terminated (SIGTERM)")]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_sweep_with_workers_stops_in_one_line(sig: signal.Signals, tmp_path: Path) -> None:
+    """SIGTERM/Ctrl-C to ``ltlrl sweep --jobs 2`` once its runs have started: exit 143/130, the finished
+    rows kept, one line and no worker traceback (the workers end by the driver's terminate)."""
+    out = tmp_path / "sweep"
+    proc = subprocess.Popen([sys.executable, "-m", "ltlrl", "sweep",
+                             str(ROOT / "examples" / "sweeps" / "gamma_options.toml"), "--out", str(out),
+                             "--jobs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            env=_env())
+    deadline = time.monotonic() + 60
+    while not (out / "meta.json").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.3)  # the workers are importing or running
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the sweep finished before the signal")  # pragma: no cover - a very fast machine
+    assert proc.returncode == (130 if sig == signal.SIGINT else 128 + sig), err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ltlrl sweep: "), err
+    assert (out / "meta.json").is_file() and leftovers(tmp_path) == []
