@@ -8,7 +8,7 @@ One guard around every subcommand (:func:`main`) keeps those promises for comman
 ``LtlrlError`` is one ``ltlrl CMD: error: ...`` line and exit 2; an ``OSError`` names the path and the
 reason (exit 2); any other exception is a one-line "internal error, please report" with the version and
 exit 3 (the traceback only with ``--debug`` or ``LTLRL_DEBUG=1``); Ctrl-C anywhere is one line and exit
-130 (see ``ltlrl._interrupts``).
+130, SIGTERM and SIGHUP the same with exit 143 and 129 (see ``ltlrl._interrupts``).
 """
 
 from __future__ import annotations
@@ -61,7 +61,8 @@ _EPILOG = """\
 New to ltlrl? Start with the tutorial, docs/tutorial.md in the ltlrl repository (LTL, automata, scenarios,
 learning, certificates, step by step). 'ltlrl COMMAND --help' describes each command.
 
-exit codes: 0 ok/certified, 1 violated/infeasible, 2 bad input, 3 internal error, 130 interrupted.
+exit codes: 0 ok/certified, 1 violated/infeasible, 2 bad input, 3 internal error, 130 interrupted
+(Ctrl-C; 143 SIGTERM, 129 SIGHUP: stopped the same way).
 --debug (or LTLRL_DEBUG=1) shows the Python traceback of an error.
 
 """
@@ -123,6 +124,24 @@ def _unknown_arguments(sub: argparse.ArgumentParser, extras: Sequence[str]) -> s
     return f"unrecognized argument{'s' if len(extras) > 1 else ''}: {' '.join(extras)}{hint}"
 
 
+def _unknown_flags(parser: argparse.ArgumentParser, tokens: Sequence[str]) -> list[str]:
+    """The tokens that look like options of ``parser`` but are none (nor an abbreviation of one)."""
+    known = parser._option_string_actions
+    unknown = []
+    for tok in tokens:
+        if tok == "--":
+            break
+        if not tok.startswith("-") or tok == "-" or parser._negative_number_matcher.match(tok):
+            continue
+        name = tok.split("=", 1)[0]
+        if name in known or (not name.startswith("--") and name[:2] in known):  # -oFILE
+            continue
+        if name.startswith("--") and any(o.startswith(name) for o in known if o.startswith("--")):
+            continue  # an abbreviation (argparse decides whether it is ambiguous)
+        unknown.append(tok)
+    return unknown
+
+
 def _parse(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
     """Parse; usage errors go to the subcommand's parser, with a "did you mean" (SystemExit 2)."""
     subs = _subparsers(parser)
@@ -132,6 +151,14 @@ def _parse(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespa
         print(f"ltlrl: error: unknown command {cmd!r}{did_you_mean(cmd, subs)}; the commands are "
               f"{', '.join(subs)}", file=sys.stderr)
         raise SystemExit(EXIT_BAD_INPUT)
+    # an unknown flag is named first, also when required arguments are missing too (argparse would
+    # complain about those and never mention the typo)
+    at = argv.index(cmd) if cmd is not None else len(argv)
+    for owner, tokens in ((parser, argv[:at]), (subs.get(cmd or ""), argv[at + 1 :])):
+        if owner is not None and not {"-h", "--help"} & set(tokens):
+            unknown = _unknown_flags(owner, tokens)
+            if unknown:
+                owner.error(_unknown_arguments(owner, unknown))
     args, extras = parser.parse_known_args(argv)
     if extras:
         sub = subs.get(getattr(args, "command", None) or "")
@@ -158,8 +185,14 @@ def _setup_logging() -> logging.Handler:
 def _internal_error(prog: str, exc: BaseException, debug: bool) -> int:
     from ltlrl import __version__
 
-    _traceback(exc, debug)
-    what = f"{type(exc).__name__}: {exc}".strip().rstrip(":")
+    with contextlib.suppress(Exception):  # a broken exception must not break the report of it
+        _traceback(exc, debug)
+    try:
+        text = str(exc)
+    except Exception:  # the exception's own __str__ failed
+        text = "<its message could not be printed>"
+    what = " ⏎ ".join(part.strip() for part in f"{type(exc).__name__}: {text}".splitlines() if part.strip())
+    what = what.rstrip(":")  # one line, whatever the message holds
     if len(what) > 300:
         what = what[:300] + "…"
     hint = "" if debug else "; run again with --debug (or LTLRL_DEBUG=1) for the traceback"
@@ -253,10 +286,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         logging.getLogger("ltlrl").removeHandler(handler)
     interrupted = _interrupts.finish() if process else _interrupts.count() > 0
-    if interrupted and code != EXIT_INTERRUPTED:
-        code = EXIT_INTERRUPTED  # an interrupt that something swallowed still ends the command
-    if code == EXIT_INTERRUPTED and not said:
-        _say(f"{where[0]}: interrupted")
+    if interrupted or code == EXIT_INTERRUPTED:  # also an interrupt that something swallowed
+        code = _interrupts.exit_code()  # 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP
+        if not said:
+            _say(f"{where[0]}: {_interrupts.what()}")
     return code
 
 
