@@ -243,4 +243,14 @@ def _summary(scenario: Any, result: Any, run_dir: Path, seconds: float, *, inter
     if not result.certified and result.reason:
         print(f"  check: {result.reason}")
     print(f"  run directory: {run_dir}")
-    print(f"  next: ltlrl verify {run_dir}")
+    if result.probability is not None and result.certified:
+        import math
+
+        exact = result.slip_info.get("exact", False)
+        p = result.probability if exact else result.probability - 1e-9
+        shown = math.floor(p * 1e6) / 1e6 if p < 1.0 else 1.0
+        threshold = result.config.min_probability
+        print(f"  next: ltlrl verify {run_dir} --min-probability "
+              f"{threshold if threshold is not None else shown:g}")
+    else:
+        print(f"  next: ltlrl verify {run_dir}")

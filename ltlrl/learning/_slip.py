@@ -62,8 +62,9 @@ from ltlrl.learning._slip_product import (
 )
 from ltlrl.ltl import TRUE, And, Atom, Formula, Globally, Not
 
-__all__ = ["ACCEPT_DISCOUNT", "MODEL_TOL", "STABLE_TOL", "SlipOutcome", "estimate_theta", "likely_run",
-           "make_policy", "objective_formula", "run_probability", "solve_model"]
+__all__ = ["ACCEPT_DISCOUNT", "CHECK_MARGIN", "MODEL_TOL", "STABLE_TOL", "SlipOutcome", "check_passes",
+           "estimate_theta", "likely_run", "make_policy", "objective_formula", "run_probability",
+           "solve_model"]
 
 log = logging.getLogger(__name__)
 
@@ -85,8 +86,26 @@ EPSILON = 0.2
 #: Most (product state, joint outcome) pairs the learner tabulates.
 MAX_PAIRS = 20_000_000
 
+#: The check compares ``P - CHECK_MARGIN`` with the threshold when ``P`` comes from a linear solve (its
+#: rounding error is far below; the verifier compares exact rationals on small chains).
+CHECK_MARGIN = 1e-9
+
 #: A switch in policy iteration needs this much improvement.
 IMPROVE_TOL = 1e-12
+
+
+def check_passes(probability: float, *, exact: bool, threshold: float | None) -> bool:
+    """The learner's check: the exact probability is positive (no threshold) or at least ``threshold``, less
+    :data:`CHECK_MARGIN` when it comes from a linear solve (``exact`` False).
+
+    Examples
+    --------
+    >>> check_passes(0.9, exact=False, threshold=0.9), check_passes(1.0, exact=True, threshold=1.0)
+    (False, True)
+    """
+    if threshold is None:
+        return probability > 0.0
+    return (probability if exact else probability - CHECK_MARGIN) >= threshold
 
 
 def objective_formula(formula: Formula, forbidden: tuple[str, ...]) -> Formula:
@@ -234,6 +253,7 @@ class SlipOutcome:
     start: int
     probability: float
     model_probability: float
+    exact: bool
     reached: np.ndarray
     residual: float
     steps: int
@@ -316,8 +336,9 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
 
     move, pick, v, _ = solve_model(tab, theta_hat(), gamma_b=gamma_b)
     out = SlipOutcome(tables=tab, move=move, pick=pick, start=_start_node(tab, v), probability=-1.0,
-                      model_probability=0.0, reached=np.zeros(0, dtype=np.int64), residual=0.0, steps=0,
-                      episodes=0, rounds=0, stop="budget", interrupted=False, theta=theta_hat(), counts=seen)
+                      model_probability=0.0, exact=True, reached=np.zeros(0, dtype=np.int64), residual=0.0,
+                      steps=0, episodes=0, rounds=0, stop="budget", interrupted=False, theta=theta_hat(),
+                      counts=seen)
     if out.start < 0:
         chk = chain_probability(tab, truth, move, pick, -1)
         out.probability, out.stop = 0.0, "the start already violates the objective"
@@ -383,6 +404,7 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
                 if exact.probability >= out.probability:
                     out.move, out.pick, out.start = move.copy(), pick.copy(), start
                     out.probability, out.model_probability = exact.probability, model.probability
+                    out.exact = exact.exact
                     out.reached, out.residual, out.best_step = exact.reached, exact.residual, step
                     out.theta = th
                 if progress is not None:
@@ -407,6 +429,7 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
             start = _start_node(tab, v)
             exact = chain_probability(tab, truth, move, pick, start)
             out.move, out.pick, out.start, out.probability = move, pick, start, exact.probability
+            out.exact = exact.exact
             out.model_probability = chain_probability(tab, th, move, pick, start).probability
             out.reached, out.residual, out.best_step, out.theta = exact.reached, exact.residual, step, th
             out.rounds += 1

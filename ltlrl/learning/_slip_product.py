@@ -220,6 +220,7 @@ class ChainValue:
     accepting_bsccs: int
     start: int               # the start node chosen (-1: the start is rejected)
     values: np.ndarray       # float64 [N]: each node's probability under the policy (0 off the chain)
+    exact: bool = True       # decided by graph analysis alone (0, or 1); else by the linear solve
 
 
 def _bicgstab(a: Any, b: np.ndarray, x: np.ndarray, *, budget: int = 3000) -> np.ndarray:
@@ -358,4 +359,4 @@ def chain_probability(tab: SlipTables, theta: np.ndarray, move: np.ndarray, pick
         x, residual = solve_sparse(a, rhs)
         value[ids] = np.clip(x, 0.0, 1.0)
     return ChainValue(float(value[start]), reached_nodes, residual, int(won_ids.shape[0]), start,
-                      value[:n_nodes])
+                      value[:n_nodes], exact=not bool(maybe[start]))

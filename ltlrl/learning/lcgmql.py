@@ -900,7 +900,7 @@ def _learn_probability(scenario: Any, cfg: LearnConfig, rng: np.random.Generator
     """The probability objective (:mod:`ltlrl.learning._slip`)."""
     from ltlrl.automata import to_semi_deterministic, translate
     from ltlrl.envs import GridWorld
-    from ltlrl.learning._slip import likely_run, make_policy, objective_formula, run_probability
+    from ltlrl.learning._slip import check_passes, likely_run, make_policy, objective_formula, run_probability
 
     world = GridWorld.from_scenario(scenario, use_options=False)
     forbidden = tuple(scenario.forbidden)
@@ -917,11 +917,10 @@ def _learn_probability(scenario: Any, cfg: LearnConfig, rng: np.random.Generator
                           epsilon=cfg.epsilon, rng=rng, progress=progress)
     threshold = cfg.min_probability
     p = out.probability
+    certified = check_passes(p, exact=out.exact, threshold=threshold)
     if threshold is None:
-        certified = p > 0.0
         reason = "" if certified else "the learned policy satisfies the task with probability 0"
     else:
-        certified = p >= threshold
         reason = "" if certified else (f"the learned policy's exact probability {p:.6g} is below the "
                                        f"required minimum {threshold:g}")
     seed_v = _seed_value(seed)
@@ -942,7 +941,8 @@ def _learn_probability(scenario: Any, cfg: LearnConfig, rng: np.random.Generator
                     for h in out.history[:1])
     info = {"method": "model-based: estimated slip model, policy iteration on the accepting-visit reward, "
                       "exact check on the true model",
-            "probability": p, "model_probability": out.model_probability, "min_probability": threshold,
+            "probability": p, "exact": out.exact, "model_probability": out.model_probability,
+            "min_probability": threshold,
             "rounds": out.history, "estimated_slip_model": out.theta.round(6).tolist(),
             "chain_states": int(out.reached.shape[0]), "residual": out.residual, "risk": risk,
             "automaton_states": aut.n_states}

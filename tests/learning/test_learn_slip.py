@@ -3,6 +3,7 @@ implies the exact probability the verifier's side computes (Storm on the induced
 
 from __future__ import annotations
 
+import ast
 import json
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from ltlrl.learning._slip import estimate_theta
 from ltlrl.learning._slip_product import true_theta
 from ltlrl.plan import plan_max_probability
 from ltlrl.plan.probabilistic import objective
+from ltlrl.verify import verify_policy
 from ltlrl.verify.induced import build_induced
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,7 +43,7 @@ name = "pair"
 task = "!collision U (goal1 & goal2)"
 slip = 0.05
 forbidden = []
-map = ["1.2", "...", "A.B"]
+map = ["1..2", "....", "A..B"]
 [regions]
 G1 = "A"
 G2 = "B"
@@ -87,8 +89,14 @@ def test_learns_within_two_points_of_pmax_and_the_check_holds(text: str) -> None
         assert res.probability is not None and res.probability >= pmax - 0.02, (seed, res.probability, pmax)
         assert res.probability <= pmax + 1e-9
         assert res.certified
-        # the contract: the learner's exact probability is the induced chain's (Storm agrees), so a verifier
-        # asked for --min-probability P certifies the written policy
+        # the contract: the check passed at P, so the verifier certifies the written policy at P (two
+        # robots: the verifier's probability step does not finish on this chain today, for the planner's
+        # policy too — reported; Storm below is the check there)
+        if len(sc.agents) == 1:
+            cert = verify_policy(sc, res.policy, min_probability=max(0.0, res.probability - 1e-9))
+            assert cert.verdict == "certified", cert.reason
+            assert abs(cert.probability["both"] - res.probability) < 1e-9
+        # and the learner's number is the induced chain's, by a third opinion (Storm)
         assert abs(_storm(sc, res.policy) - res.probability) < 1e-6
 
 
@@ -137,6 +145,11 @@ def test_cli_learn_slip_reports_p_and_pmax(tmp_path: Path, capsys: pytest.Captur
     info = json.loads((tmp_path / "run" / "run.json").read_text())
     assert info["objective"] == "probability" and info["certified_by_learner"]
     assert info["optimal_probability"] >= info["probability"] >= info["optimal_probability"] - 0.02
+    # the command the summary suggests certifies
+    suggested = out.split("next: ltlrl verify ")[1].split()
+    assert suggested[1] == "--min-probability"
+    assert main(["verify", str(tmp_path / "run"), "--min-probability", suggested[2]]) == 0
+    capsys.readouterr()
     # asking for more than Pmax: exit 1 and "infeasible"
     assert main(["learn", str(src), "--out", str(tmp_path / "run2"), "--no-plots",
                  "--min-probability", "0.999"]) == 1
@@ -167,3 +180,16 @@ def test_shipped_slippery_example_within_target() -> None:
     res = learn(sc, seed=0)
     pmax = plan_max_probability(sc).probability
     assert res.certified and pmax - 0.02 <= res.probability <= pmax + 1e-9
+
+
+def test_learner_imports_neither_the_planner_nor_the_verifier() -> None:
+    # its exact check must be its own code (an independent opinion next to the planner and the verifier)
+    import ltlrl
+
+    bad = []
+    for path in sorted((Path(ltlrl.__file__).resolve().parent / "learning").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
+            bad += [f"{path.name}: {n}" for n in names if n.startswith(("ltlrl.plan", "ltlrl.verify"))]
+    assert not bad
