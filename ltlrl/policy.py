@@ -38,9 +38,10 @@ __all__ = [
 #: The schema version written into (and required from) every policy file.
 SCHEMA = "ltlrl.policy/1"
 
-#: The largest policy file read, in bytes: about 500 000 decisions. Reading costs about ten times the file's
-#: size in memory (Python objects), so a refused file stays below 1 GB (issue 13).
-MAX_POLICY_BYTES = 64 * 1024 * 1024
+#: The largest policy file read, in bytes: about 250 000 decisions (the learner checks at most 200 000
+#: states). Reading costs about ten times the file's size in memory (Python objects) and about a CPU second,
+#: so even a refused file stays well below 1 GB and 2 s (issue 13).
+MAX_POLICY_BYTES = 32 * 1024 * 1024
 
 #: A grid cell ``(row, col)``.
 Cell = tuple[int, int]

@@ -985,12 +985,12 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         "verify-policy-too-large",
         verify_policy("p.json"),
         setup=_sparse("p.json", 300 * 2**20),
-        needles=("p.json", "may have at most 64 MiB"),
+        needles=("p.json", "may have at most 32 MiB"),
     ),
     Case(
-        "verify-policy-60mib-broken-at-the-end",  # the costliest refusal: all of it is parsed first
+        "verify-policy-31mib-broken-at-the-end",  # the costliest refusal: all of it is parsed first
         verify_policy("p.json"),
-        setup=_big_policy("p.json", 60 * 2**20),
+        setup=_big_policy("p.json", 31 * 2**20),
         needles=("p.json:1:", "not valid JSON"),
         slow=True,
     ),
