@@ -12,7 +12,8 @@ Usage: ``python bench/hardening_bench.py [--trials N] [--seed S] [--cases PATTER
    with its verdict; the script exits 1 when a refusal fails or a case gives an unexpected exit code.
 2. ``--trials N`` seeded trials of ``ltlrl learn`` on examples/reach_avoid_3x3.toml (a fresh ``--out`` or
    ``--force`` over a complete run), each sent ``kill -9``, one to three Ctrl-Cs, a SIGTERM or a SIGHUP at
-   a uniformly drawn moment of the run; afterwards the run directory must be absent, the previous run, or
+   a uniformly drawn moment of the run (after the Python interpreter's own start-up, which ltlrl cannot
+   handle: docs/reference.md); afterwards the run directory must be absent, the previous run, or
    a complete new one that ``ltlrl verify`` judges cleanly (exit 0 or 1), every interrupt must end with
    exit code 130 (143 for SIGTERM, 129 for SIGHUP; or 0/1 when the run had already finished), one line
    and no traceback, and the next run into the same place must leave no temporary folder. The table
@@ -136,13 +137,19 @@ def trials(n: int, seed: int) -> tuple[dict[str, int], list[str]]:
         subprocess.run([sys.executable, "-m", "ltlrl", "learn", str(SCENARIO), "--out", str(done), "--quiet"],
                        check=True, capture_output=True, env=ENV, timeout=600)
         whole = time.perf_counter() - t0
+        starts = []
+        for _ in range(3):  # the interpreter's own start-up, before any ltlrl code: Python's to handle
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", "pass"], check=True, env=ENV, timeout=60)
+            starts.append(time.perf_counter() - t0)
+        python_start = statistics.median(starts)
         previous = (done / "run.json").read_bytes()
         for k in range(n):
             force = rng.random() < 0.5
             sig = rng.choice((signal.SIGKILL, signal.SIGKILL, signal.SIGINT, signal.SIGINT, signal.SIGTERM,
                               signal.SIGHUP))
             repeat = rng.choice((1, 1, 2, 3)) if sig == signal.SIGINT else 1
-            delay = rng.uniform(0.0, whole * 1.1)
+            delay = rng.uniform(python_start, whole * 1.1)
             out = base / f"t{k}" / "run"
             out.parent.mkdir()
             if force:
