@@ -308,7 +308,55 @@ def read_own_json(path: Path, kind: type) -> Any:
     return obj
 
 
+@contextlib.contextmanager
+def exclusive_writer(folder: Path) -> Iterator[None]:
+    """One ``ltlrl bench``/``sweep`` at a time writes into ``folder``: a lock file next to it
+    (``.NAME.ltlrl-lock``, created exclusively, holding the process id; a stale one, whose process is gone,
+    is taken over). Two sweeps into one ``--out`` interleaved their rows and both exited 0."""
+    from ltlrl._io import _pid_alive, ensure_dir
+
+    folder = folder.absolute()
+    ensure_dir(folder.parent)
+    lock = folder.parent / f".{folder.name}.ltlrl-lock"
+    for _ in range(3):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and _pid_alive(pid) and pid != os.getpid():
+                raise LtlrlError(f"--out {folder}: another ltlrl process (pid {pid}) is writing into it; "
+                                 "wait for it to finish, or pick another --out") from None
+            with contextlib.suppress(OSError):
+                os.unlink(lock)  # stale: its process is gone
+            continue
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{os.getpid()}\n")
+        break
+    else:  # pragma: no cover - three processes racing for a stale lock
+        raise LtlrlError(f"--out {folder}: cannot take the lock {lock}")
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+
+
 def execute(
+    args: argparse.Namespace,
+    specs: Sequence[RunSpec],
+    results: Path,
+    describe: Callable[[Row], str],
+    on_ready: Callable[[dict[str, Any]], None] | None = None,
+) -> tuple[list[Row] | None, dict[str, Any]]:
+    """Run ``specs`` into ``results`` (one writer at a time: :func:`exclusive_writer`)."""
+    with exclusive_writer(results.parent):
+        return _execute(args, specs, results, describe, on_ready)
+
+
+def _execute(
     args: argparse.Namespace,
     specs: Sequence[RunSpec],
     results: Path,

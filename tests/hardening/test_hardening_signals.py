@@ -213,3 +213,26 @@ def test_a_sweep_with_workers_stops_in_one_line(sig: signal.Signals, tmp_path: P
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ltlrl sweep: "), err
     assert (out / "meta.json").is_file() and leftovers(tmp_path) == []
+
+
+def test_two_sweeps_into_one_out(tmp_path: Path) -> None:
+    """Two ``ltlrl sweep`` into one ``--out`` at once: one runs, the other is refused (exit 2) before it
+    writes anything (they interleaved their rows and both exited 0)."""
+    out = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "ltlrl", "sweep", str(ROOT / "examples" / "sweeps" / "gamma_options.toml"),
+           "--out", str(out), "--jobs", "1"]
+    procs = [subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=_env())
+             for _ in range(2)]
+    results = [(p.wait(timeout=300), p.stderr.read() if p.stderr else "") for p in procs]
+    for p in procs:
+        if p.stderr:
+            p.stderr.close()
+    codes = sorted(code for code, _ in results)
+    if codes == [0, 0]:  # pragma: no cover - the second one started after the first had finished
+        pytest.skip("the sweeps did not overlap")
+    assert codes == [0, 2], results
+    err = next(e for c, e in results if c == 2)
+    assert "another ltlrl process" in err and "Traceback" not in err
+    rows = (out / "results.jsonl").read_text().splitlines()
+    assert len(rows) == 16 and json.loads((out / "meta.json").read_text())["finished"] is True
+    assert not [p for p in tmp_path.iterdir() if "ltlrl-lock" in p.name]
