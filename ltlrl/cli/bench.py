@@ -313,7 +313,7 @@ def exclusive_writer(folder: Path) -> Iterator[None]:
     """One ``ltlrl bench``/``sweep`` at a time writes into ``folder``: a lock file next to it
     (``.NAME.ltlrl-lock``, created exclusively, holding the process id; a stale one, whose process is gone,
     is taken over). Two sweeps into one ``--out`` interleaved their rows and both exited 0."""
-    from ltlrl._io import _pid_alive, ensure_dir
+    from ltlrl._io import _pid_alive, ensure_dir, output_errors
 
     folder = folder.absolute()
     ensure_dir(folder.parent)
@@ -332,16 +332,25 @@ def exclusive_writer(folder: Path) -> Iterator[None]:
             with contextlib.suppress(OSError):
                 os.unlink(lock)  # stale: its process is gone
             continue
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f"{os.getpid()}\n")
+        try:
+            with output_errors(lock), os.fdopen(fd, "w") as fh:
+                fh.write(f"{os.getpid()}\n")
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(lock)
+            raise
         break
     else:  # pragma: no cover - three processes racing for a stale lock
         raise LtlrlError(f"--out {folder}: cannot take the lock {lock}")
+    existed = folder.exists()
     try:
         yield
     finally:
         with contextlib.suppress(OSError):
             os.unlink(lock)
+        with contextlib.suppress(OSError):  # a folder this run created and left empty (a full disk)
+            if not existed and folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
 
 
 def execute(

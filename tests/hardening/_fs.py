@@ -7,4 +7,5 @@ from pathlib import Path
 
 def leftovers(root: Path) -> list[Path]:
     """Temporary files or folders ltlrl left under ``root`` (there must be none)."""
-    return [p for p in root.rglob("*") if ".ltlrl-tmp-" in p.name or ".ltlrl-old-" in p.name]
+    marks = (".ltlrl-tmp-", ".ltlrl-old-", ".ltlrl-lock")
+    return [p for p in root.rglob("*") if any(m in p.name for m in marks)]

@@ -760,6 +760,13 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         absent=("o",),
     ),
     Case(
+        "sweep-out-full-disk",
+        outp(["sweep", str(EXAMPLES / "sweeps" / "gamma_options.toml"), "--out", "{full}/sw", "--jobs", "1"]),
+        needs="full",
+        needles=("no space left on the device",),
+        absent=("{full}/sw", "{full}/.sw.ltlrl-lock"),
+    ),
+    Case(
         "sweep-file-is-dir",
         lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o")],
         setup=_mkdir("s.toml"),
