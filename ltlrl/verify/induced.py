@@ -9,9 +9,13 @@ successor) are recorded as :class:`Defect` s, not raised: they are violations of
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
 
 from ltlrl.envs.world import GridWorld
 from ltlrl.errors import LtlrlError, PolicyError, did_you_mean
@@ -24,6 +28,7 @@ __all__ = [
     "Defect",
     "InducedSystem",
     "build_induced",
+    "build_reference",
     "check_policy_fits",
 ]
 
@@ -82,6 +87,8 @@ class InducedSystem:
     init_label: int
     parent: tuple[int, ...]
     defects: tuple[Defect, ...]
+    #: The edges as CSR arrays ``(ptr, dst, bits, prob)`` in node order, when the builder made them.
+    edges: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def n_states(self) -> int:
@@ -152,8 +159,70 @@ def check_policy_fits(world: GridWorld, policy: Policy, *, source: str = "policy
                     )
 
 
-def build_induced(world: GridWorld, policy: Policy, *, max_states: int = MAX_INDUCED_STATES) -> InducedSystem:
+def build_induced(
+    world: GridWorld, policy: Policy, *, max_states: int = MAX_INDUCED_STATES, method: str = "auto"
+) -> InducedSystem:
     """Explore the system induced by ``policy`` on ``world`` from the start, all agents idle.
+
+    ``method="arrays"`` explores a breadth-first level at a time with numpy (``ltlrl.verify._induced_np``),
+    ``"loop"`` runs the reference loop :func:`build_reference`; ``"auto"`` takes the arrays unless the
+    node keys do not fit in 62 bits. Both give the same system, node for node (a test compares them).
+
+    Parameters
+    ----------
+    world : GridWorld
+        The compiled scenario (``use_options=True``).
+    policy : Policy
+        A policy that fits ``world`` (see :func:`check_policy_fits`).
+    max_states : int
+        Exploration cap.
+    method : {"auto", "arrays", "loop"}
+        The explorer.
+
+    Raises
+    ------
+    LtlrlError
+        When more than ``max_states`` states are reachable.
+    """
+    if method not in ("auto", "arrays", "loop"):
+        raise ValueError(f"method: expected 'auto', 'arrays' or 'loop', got {method!r}")
+    if method != "loop":
+        from ltlrl.verify._induced_np import build_induced_arrays
+
+        arr = build_induced_arrays(world, policy, max_states=max_states)
+        if arr is not None:
+            return _from_arrays(world, arr)
+        if method == "arrays":
+            raise ValueError("method='arrays': the node keys of this system do not fit in 62 bits")
+    return build_reference(world, policy, max_states=max_states)
+
+
+def _from_arrays(world: GridWorld, arr: dict[str, Any]) -> InducedSystem:
+    ptr, dst, bits, prob = arr["ptr"], arr["dst"], arr["bits"], arr["prob"]
+    flat = list(zip(dst.tolist(), bits.tolist(), prob.tolist(), strict=True))
+    bounds = ptr.tolist()
+    succ = tuple(tuple(flat[a:b]) for a, b in itertools.pairwise(bounds))
+    chosen_rows = arr["chosen"].tolist()
+    has = arr["has_chosen"].tolist()
+    chosen = tuple(tuple(c) if h else None for c, h in zip(chosen_rows, has, strict=True))
+    return InducedSystem(
+        world=world,
+        cells=tuple(map(tuple, arr["cells"].tolist())),
+        active=tuple(map(tuple, arr["active"].tolist())),
+        memory=tuple(arr["memory"].tolist()),
+        chosen=chosen,
+        succ=succ,
+        init_label=int(arr["init_label"]),
+        parent=tuple(arr["parent"].tolist()),
+        defects=tuple(Defect(*d) for d in arr["defects"]),
+        edges=(ptr, dst, bits, prob),
+    )
+
+
+def build_reference(
+    world: GridWorld, policy: Policy, *, max_states: int = MAX_INDUCED_STATES
+) -> InducedSystem:
+    """The reference explorer: a breadth-first loop over states and slip outcomes, in plain Python.
 
     Parameters
     ----------

@@ -116,6 +116,18 @@ class Chain:
 
 def chain_of(system: InducedSystem) -> Chain:
     """The arrays of ``system`` (any system: slip 0 gives a chain of probability-1 edges)."""
+    edges = getattr(system, "edges", None)
+    if edges is not None:  # the explorer's own CSR arrays: the same edges in the same order
+        e_ptr, e_dst, e_bits, e_prob = edges
+        m = len(e_dst)
+        ptr = np.append(e_ptr, m + 1).astype(np.int64)
+        return Chain(
+            ptr,
+            np.append(e_dst, 0).astype(np.int64),
+            np.append(e_bits, system.init_label).astype(np.int64),
+            np.append(e_prob, 1.0).astype(np.float64),
+            tuple(system.world.aps),
+        )
     succ = system.succ
     deg = np.fromiter((len(s) for s in succ), dtype=np.int64, count=len(succ))
     m = int(deg.sum())
