@@ -16,8 +16,9 @@ RECHECK_HELP = ("re-check the policy's decisions, unchanged, on an edited scenar
 
 
 def recheck_from_args(run_dir: str | None, scenario: str | None, policy: str | None, *, backend: str,
-                      invariants: list[str], max_states: int) -> Any:
-    """The :class:`~ltlrl.verify.recheck.Recheck` the command-line arguments ask for."""
+                      invariants: list[str], max_states: int, quant: dict[str, Any] | None = None) -> Any:
+    """The :class:`~ltlrl.verify.recheck.Recheck` the command-line arguments ask for (``quant``: the
+    ``min_probability`` / ``notion`` / ``max_automaton_states`` of :func:`~ltlrl.verify.verify_policy`)."""
     from ltlrl.envs import load_scenario
     from ltlrl.policy import read_policy
     from ltlrl.verify.recheck import recheck_policy
@@ -43,7 +44,7 @@ def recheck_from_args(run_dir: str | None, scenario: str | None, policy: str | N
         raise LtlrlError("--recheck needs the policy: a RUN_DIR, or --policy P.json")
     return recheck_policy(load_scenario(scenario), read_policy(policy_path), original=original,
                           backend=backend, invariants=invariants, max_states=max_states,
-                          source=str(policy_path))
+                          source=str(policy_path), **(quant or {}))
 
 
 def recheck_json(result: Any) -> dict[str, Any]:

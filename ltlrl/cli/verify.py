@@ -172,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
         from ltlrl.cli._recheck import recheck_from_args
 
         recheck = recheck_from_args(args.run_dir, args.scenario, args.policy, backend=args.backend,
-                                    invariants=args.invariant, max_states=max_states)
+                                    invariants=args.invariant, max_states=max_states, quant=quant)
         cert = recheck.certificate
         scenario_path = Path(args.scenario)
     elif args.run_dir is not None and (args.scenario or args.policy):

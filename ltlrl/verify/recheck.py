@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from ltlrl.envs.grid import Cell
 from ltlrl.envs.scenario import Scenario
@@ -218,7 +219,9 @@ def _retarget(policy: Policy, edited: Scenario) -> tuple[Policy, list[str]]:
 
 def recheck_policy(edited: Scenario, policy: Policy, *, original: Scenario | None = None,
                    backend: str = "auto", invariants: Iterable[str] = (),
-                   max_states: int = MAX_INDUCED_STATES, source: str = "policy.json") -> Recheck:
+                   max_states: int = MAX_INDUCED_STATES, source: str = "policy.json",
+                   min_probability: float | None = None, notion: str | None = None,
+                   max_automaton_states: int | None = None) -> Recheck:
     """Check ``policy``'s decisions, unchanged, on ``edited`` (same agents and options, a changed world).
 
     Parameters
@@ -230,8 +233,8 @@ def recheck_policy(edited: Scenario, policy: Policy, *, original: Scenario | Non
     original : Scenario, optional
         The scenario the policy was made for: then the result says what changed, the verdict before,
         and where the run starts to differ.
-    backend, invariants, max_states, source
-        As for :func:`~ltlrl.verify.verify_policy`.
+    backend, invariants, max_states, source, min_probability, notion, max_automaton_states
+        As for :func:`~ltlrl.verify.verify_policy` (the same threshold and notion for the verdict before).
 
     Raises
     ------
@@ -254,13 +257,16 @@ def recheck_policy(edited: Scenario, policy: Policy, *, original: Scenario | Non
     't=2: agent r1 enters obstacle at (0, 2)'
     """
     moved, dropped = _retarget(policy, edited)
+    quant: dict[str, Any] = {"min_probability": min_probability, "notion": notion}
+    if max_automaton_states is not None:
+        quant["max_automaton_states"] = max_automaton_states
     cert = verify_policy(edited, moved, backend=backend, invariants=invariants, max_states=max_states,
-                         source=source)
+                         source=source, **quant)
     before = None
     changes: list[str] = []
     if original is not None:
         before = verify_policy(original, policy, backend=backend, invariants=invariants,
-                               max_states=max_states, source=source)
+                               max_states=max_states, source=source, **quant)
         changes = scenario_changes(original, edited)
     return Recheck(certificate=cert, before=before, changes=tuple(changes), dropped=tuple(dropped),
                    diverges_at=_divergence(before, cert) if before is not None else None)

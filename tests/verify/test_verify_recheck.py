@@ -153,3 +153,23 @@ def test_show_a_recheck(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert main(["show", str(TINY), "--scenario", str(edited), "--recheck", "-o", str(page)]) == 0
     assert "the counterexample of tiny" in capsys.readouterr().out
     assert "t=2: agent r1 enters obstacle at (0, 2)" in page.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize(("flags", "code", "notion"), [
+    ((), 1, "almost-surely"),  # slip > 0: the default asks for probability 1
+    (("--min-probability", "0.9"), 0, "probability"),
+    (("--min-probability", "0.99"), 1, "probability"),
+    (("--surely",), 1, "surely"),
+    (("--almost-surely",), 1, "almost-surely"),
+])
+def test_recheck_honours_the_threshold_and_the_notion(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], flags: tuple[str, ...], code: int, notion: str
+) -> None:
+    case = CASES / "ledge_slip_likely"  # P(task and safe) = 1369/1407 ≈ 0.973
+    edited = _edit(tmp_path, 'name = "ledge_slip"', 'name = "ledge_slip_edited"', case)
+    argv = ["verify", str(case), "--scenario", str(edited), "--recheck", "--backend", "builtin", "--json",
+            *flags]
+    assert main(argv) == code
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["notion"] == notion and obj["recheck"]["before"] == obj["verdict"]
+    assert abs(obj["probability"]["both"] - 1369 / 1407) < 1e-9
