@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, ParamSpec, TypeVar
 
+from ltlrl.automata._guards import literal, minimal_cover, term_formula, term_key
 from ltlrl.errors import DependencyNotInstalled, InvalidAutomatonError, UnknownBackendError
 from ltlrl.ltl.formula import (
     FALSE,
@@ -328,12 +329,12 @@ class GuardAlgebra:
         got = self._print_cache.get(key)
         if got is not None:
             return got
-        cube = self.as_cube(u)
+        cube = self._cube_cache.get(u, 0)
+        if cube == 0:
+            cube = self.as_cube(u)
         if cube is not None:
-            out = self._term(aps, cube)
+            out = self._term(aps, cube)  # type: ignore[arg-type]
         else:
-            from ltlrl.automata._guards import minimal_cover, term_key
-
             sup = self.support(u)
             if len(sup) <= EXACT_PRINT_SUPPORT:
                 terms = minimal_cover(self.minterms(u, sup), sup)
@@ -355,8 +356,6 @@ class GuardAlgebra:
         The cube guards of one automaton share their prefixes (``p1 & !p2 & p3``, ``p1 & !p2 & !p3``, ...), so
         this makes one conjunction node per guard instead of one per literal.
         """
-        from ltlrl.automata._guards import literal, term_formula
-
         cache = self._term_cache.get(aps)
         if cache is None:
             if len(self._term_cache) > 64:

@@ -8,16 +8,18 @@ from __future__ import annotations
 from typing import Any
 
 from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
-from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, reduce_ba
+from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, deterministic, reduce_ba
 from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, Tgba, build_tgba
 from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
 from ltlrl.automata.buchi import MAX_APS, BuchiAutomaton
 from ltlrl.errors import AutomatonTooLarge, InvalidAutomatonError
-from ltlrl.ltl.formula import Atom, Formula, Not
+from ltlrl.ltl.formula import TRUE, And, Atom, Finally, Formula, Globally, Not, is_propositional
 
 __all__ = ["translate_builtin"]
 
+#: A top-level conjunct is tested for validity only when its negation needs at most this many states.
+VALIDITY_CHECK_STATES = 64
 #: The subset construction of the weak deterministic automaton step gives up past this many subsets.
 WDBA_LIMIT = 64
 #: The second degeneralization order is tried only when the first gives at most this many states.
@@ -30,14 +32,7 @@ def _atoms(f: Formula) -> set[str]:
 
 
 def _size(ba: Ba, g: GuardAlgebra) -> tuple[int, int, int]:
-    nondet = False
-    for out in ba.succ:
-        seen = g.false
-        for m in out.values():
-            if not nondet and (seen & m) != g.false:
-                nondet = True
-            seen = seen | m
-    return (ba.n, int(nondet), sum(len(out) for out in ba.succ))
+    return (ba.n, int(not deterministic(ba, g)), sum(len(out) for out in ba.succ))
 
 
 def _translate_ba(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any]) -> Ba:
@@ -164,8 +159,57 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
         return _translate(f, aps, index, g, limits)
 
 
+def _conjuncts(f: Formula) -> list[Formula]:
+    """The operands of a top-level conjunction, left to right (iterative)."""
+    out: list[Formula] = []
+    stack = [f]
+    while stack:
+        h = stack.pop()
+        if isinstance(h, And):
+            stack.extend((h.right, h.left))
+        else:
+            out.append(h)
+    return out
+
+
+def _drop_valid_conjuncts(f: Formula, index: dict[str, int], g: GuardAlgebra) -> Formula:
+    """``f`` without the top-level temporal conjuncts that are valid (their negation has an empty automaton).
+
+    Spot's simplifier finds these by language containment (``sb-13``: ``X p0 U p1 | !X(p0 U (p0 & p1))`` is
+    valid); each check is the translation of one small negated conjunct, given up past
+    :data:`VALIDITY_CHECK_STATES` states.
+    """
+    parts = _conjuncts(f)
+    if len(parts) < 2:
+        return f
+    kept = []
+    limits = {"max_states": VALIDITY_CHECK_STATES, "max_edges": 50 * VALIDITY_CHECK_STATES}
+    for c in parts:
+        inner = c
+        while isinstance(inner, Finally | Globally):  # F x, G x, G F x, ...: valid iff x is
+            inner = inner.arg
+        if is_propositional(inner):
+            if inner is not c and g.is_true(g.from_formula(inner, index)):
+                continue
+        else:
+            try:
+                if not any(_translate_ba(Not(c), index, g, limits).acc):
+                    continue  # valid: the conjunct constrains nothing
+            except AutomatonTooLarge:
+                pass
+        kept.append(c)
+    if len(kept) == len(parts):
+        return f
+    out: Formula = TRUE if not kept else kept[0]
+    for c in kept[1:]:
+        out = And(out, c)
+    return out
+
+
 def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: GuardAlgebra,
                limits: dict[str, Any]) -> BuchiAutomaton:
+    name_formula = f
+    f = _drop_valid_conjuncts(f, index, g)
     ba, obligation = _translate_ba_classified(f, index, g, limits)
     # try a (smaller) weak deterministic automaton: always for a nondeterministic result, and for a
     # deterministic syntactic obligation small enough for the subset construction (which is then the
@@ -176,7 +220,7 @@ def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: Guard
         ba = reduce_ba(ba, g, backward=True)
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:
-        name = str(f)
+        name = str(name_formula)
     except Exception:  # pragma: no cover - printer missing
         name = ""
     return BuchiAutomaton.from_guard_bdds(aps, ba.n, ba.initial, (q for q in range(ba.n) if ba.acc[q]), pairs,

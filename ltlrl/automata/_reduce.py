@@ -7,13 +7,13 @@ state (as Spot does), so its cost does not depend on the number of letters.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ltlrl._graphs import scc_ids
 from ltlrl.automata._bdd import GuardAlgebra
 
-__all__ = ["Ba", "reduce_ba", "reverse_simulation", "sccs", "trim"]
+__all__ = ["Ba", "deterministic", "reduce_ba", "reverse_simulation", "sccs", "trim"]
 
 #: Above this many states only simulation-*equivalent* states are merged (the full preorder costs n²);
 #: deterministic automata need no more than that anyway.
@@ -31,6 +31,8 @@ class Ba:
     initial: int
     acc: tuple[bool, ...]
     succ: tuple[dict[int, Any], ...]
+    #: whether the automaton is deterministic, once computed (:func:`deterministic`)
+    det: bool | None = field(default=None, compare=False)
 
 
 def sccs(n: int, adj: Sequence[Sequence[int]]) -> list[int]:
@@ -360,14 +362,22 @@ def _little_brothers(ba: Ba, sim: Sequence[int], g: GuardAlgebra) -> Ba | None:
     return Ba(ba.n, ba.initial, ba.acc, tuple(new_succ))
 
 
-def _deterministic(ba: Ba, g: GuardAlgebra) -> bool:
+def deterministic(ba: Ba, g: GuardAlgebra) -> bool:
+    """At most one successor per state and letter (remembered on ``ba``)."""
+    if ba.det is not None:
+        return ba.det
+    got = True
     for out in ba.succ:
         seen = g.false
         for m in out.values():
             if (seen & m) != g.false:
-                return False
+                got = False
+                break
             seen = seen | m
-    return True
+        if not got:
+            break
+    object.__setattr__(ba, "det", got)
+    return got
 
 
 def reduce_ba(ba: Ba, g: GuardAlgebra, *, backward: bool = False) -> Ba:
@@ -379,7 +389,7 @@ def reduce_ba(ba: Ba, g: GuardAlgebra, *, backward: bool = False) -> Ba:
     ba = normalize_acceptance(trim(ba, g))
     for _ in range(4 * ba.n + 4):
         # on a deterministic automaton mutual simulation is bisimulation and there are no little brothers
-        preorder = ba.n <= PREORDER_LIMIT and not _deterministic(ba, g)
+        preorder = ba.n <= PREORDER_LIMIT and not deterministic(ba, g)
         sim = direct_simulation(ba, g, preorder=preorder)
         smaller = _quotient(ba, sim, g)
         if smaller is None:
