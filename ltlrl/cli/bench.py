@@ -189,12 +189,15 @@ def find_root(explicit: Path | None) -> Path:
 class ProgressBar:
     """A small one-line progress bar on a terminal stream (silent when the stream is not a TTY)."""
 
-    def __init__(self, total: int, stream: TextIO = sys.stderr, width: int = 28) -> None:
+    def __init__(self, total: int, stream: TextIO | None = None, width: int = 28) -> None:
         self.total = max(total, 1)
-        self.stream = stream
+        self.stream = stream if stream is not None else sys.stderr  # today's stderr, not import time's
         self.width = width
         self.t0 = time.perf_counter()
-        self.active = bool(getattr(stream, "isatty", lambda: False)())
+        try:
+            self.active = bool(getattr(self.stream, "isatty", lambda: False)())
+        except (ValueError, OSError):  # a closed or broken stream: no bar
+            self.active = False
 
     def update(self, done: int, text: str = "") -> None:
         """Redraw with ``done`` runs finished."""
