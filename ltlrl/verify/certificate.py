@@ -160,7 +160,9 @@ class Certificate:
     counterexample : Counterexample or None
         When violated: the earliest problem found.
     plan_cost : (int, int) or None
-        ``(prefix, cycle)`` of the witness, per "Plan cost of a lasso" in docs/architecture.md.
+        ``(prefix, cycle)`` per "Plan cost of a lasso" in docs/architecture.md: of the policy's run
+        (slip 0), or of its slip-free run for a Markov chain (every robot moving as intended; None when
+        that run does not satisfy the task). ``plan_cost_of`` says which: ``"run"`` or ``"slip-free run"``.
     seconds : float
         Wall time of the check (rebuilding the model, translating, exploring, checking).
     timings : mapping
@@ -202,6 +204,7 @@ class Certificate:
     counterexample: Counterexample | None
     plan_cost: tuple[int, int] | None
     seconds: float
+    plan_cost_of: str = "run"
     timings: Mapping[str, float] = field(default_factory=dict, compare=False)
     notion: str = "surely"
     min_probability: float | None = None
@@ -264,6 +267,7 @@ class Certificate:
             "plan_cost": None
             if self.plan_cost is None
             else {"prefix": self.plan_cost[0], "cycle": self.plan_cost[1]},
+            "plan_cost_of": self.plan_cost_of,
             "seconds": round(self.seconds, 6),
             "timings": {k: round(v, 6) for k, v in self.timings.items()},
         }
@@ -421,9 +425,12 @@ def _explain(cert: Certificate, *, max_steps: int) -> str:
         f"{_plural(cert.induced_states, 'state')}, {_plural(cert.induced_transitions, 'transition')} "
         f"({kind}); products: {cert.product_states} + {cert.negation_product_states} states"
     )
+    of = "" if cert.plan_cost_of == "run" else f" of the {cert.plan_cost_of}"
     if cert.plan_cost is not None:
         p, c = cert.plan_cost
-        out.append(f"  plan cost: prefix {p} + cycle {c} = {p + c} steps")
+        out.append(f"  plan cost{of}: prefix {p} + cycle {c} = {p + c} steps")
+    elif of:
+        out.append(f"  the {cert.plan_cost_of} (every move as intended) does not satisfy the task")
     out.append(f"  checked in {_fmt_time(cert.seconds)}")
     cex = cert.counterexample
     if cex is not None:
@@ -483,6 +490,8 @@ def upgrade_certificate(obj: Mapping[str, Any]) -> dict[str, Any]:
     out = dict(obj)
     if schema == "ltlrl.certificate/1":
         out.update(schema=CERTIFICATE_SCHEMA, notion="surely", min_probability=None, probability=None)
+    # written before plan_cost_of: a chain's plan_cost was its shortest accepting lasso over slip paths
+    out.setdefault("plan_cost_of", "run" if out.get("deterministic", True) else "shortest slip path")
     return out
 
 

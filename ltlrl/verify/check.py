@@ -17,7 +17,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from ltlrl._style import letter_text
 from ltlrl.automata import BuchiAutomaton, available_backends, translate
@@ -137,6 +137,37 @@ def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
 
 # ---------------------------------------------------------------------------------------------------------
 # steps
+
+
+class _NominalRun:
+    """The slip-free run of an induced Markov chain, as a system with one edge per node on it."""
+
+    def __init__(self, system: InducedSystem) -> None:
+        world = system.world
+        n = world.n_agents
+        act = [world.option_action(i) for i in range(n)]
+        self.world, self.init_label = world, system.init_label
+        self.succ: dict[int, tuple[tuple[int, int, float], ...]] = {}
+        x = 0
+        while x not in self.succ:
+            joint, cells = system.chosen[x], system.cells[x]
+            self.succ[x] = ()
+            if joint is None or not system.succ[x]:
+                break
+            want = tuple(int(world.move[cells[i], act[i][cells[i], joint[i]]]) for i in range(n))
+            edge = next((e for e in system.succ[x] if system.cells[e[0]] == want), None)
+            if edge is None:  # slip = 1: the intended move itself may have probability 0
+                break
+            self.succ[x] = (edge,)
+            x = edge[0]
+
+
+def _nominal_cost(system: InducedSystem, aut: BuchiAutomaton) -> tuple[int, int] | None:
+    """``(prefix, cycle)`` of the slip-free run (every robot's intended move), per "Plan cost of a lasso";
+    None when that run does not satisfy the task (or the policy cannot go on along it)."""
+    prod = build_product(cast(InducedSystem, _NominalRun(system)), aut)
+    lasso = best_lasso(prod.adj, prod.initial, prod.accepting)
+    return None if lasso is None else (len(lasso[0]) - 1, len(lasso[1]))
 
 
 class _Runs:
@@ -521,6 +552,9 @@ def verify_policy(
     if lasso is not None:
         path, cycle = lasso
         cost = (len(path) - 1, len(cycle))
+    if not deterministic:  # the shortest accepting lasso over slip paths is no plan: the slip-free run
+        cost = _nominal_cost(system, aut)
+    if lasso is not None:
         nodes = path[:-1] + cycle
         pre, cyc = runs.steps([prod.xs[k] for k in nodes], [prod.qs[k] for k in nodes], len(path) - 1)
         witness = Lasso(tuple(pre), tuple(cyc), "phi")
@@ -562,6 +596,7 @@ def verify_policy(
         witness=witness,
         counterexample=cex,
         plan_cost=cost,
+        plan_cost_of="run" if deterministic else "slip-free run",
         seconds=seconds,
         timings=timings,
         notion=notion,

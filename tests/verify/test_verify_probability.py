@@ -236,3 +236,22 @@ def test_iterative_solver_equals_the_lu(monkeypatch: pytest.MonkeyPatch) -> None
     monkeypatch.setattr(prob, "LU_MAX_UNKNOWNS", 5)  # the ILU-preconditioned BiCGSTAB route
     it = formula_probability(chain_of(system), aut, exact_max=0)
     assert lu.unknowns > 5 and abs(lu.value - it.value) <= 1e-12 and it.residual <= 1e-9
+
+
+def test_a_chains_plan_cost_is_that_of_its_slip_free_run() -> None:
+    """docs/exercises/ledge_slip.toml, the safe policy: round through the corridor, 10 steps when no move
+    goes astray (the shortest accepting lasso over slip paths would say 6 + 1: not any run's plan)."""
+    from ltlrl.plan import plan_max_probability
+
+    sc = load_scenario(ROOT / "docs" / "exercises" / "ledge_slip.toml")
+    res = plan_max_probability(sc)
+    cert = verify_policy(sc, res.policy() if callable(res.policy) else res.policy, min_probability=0.9)
+    assert cert.certified and not cert.deterministic
+    assert cert.plan_cost == (10, 1) and cert.plan_cost_of == "slip-free run"
+    obj = cert.to_json()
+    assert obj["plan_cost"] == {"prefix": 10, "cycle": 1} and obj["plan_cost_of"] == "slip-free run"
+    assert "plan cost of the slip-free run: prefix 10 + cycle 1 = 11 steps" in cert.explain()
+    plain = verify_run(CASES / "tiny_ok", backend="builtin")
+    assert plain.plan_cost_of == "run" and "plan cost: prefix" in plain.explain()
+    assert upgrade_certificate({k: v for k, v in obj.items() if k != "plan_cost_of"})["plan_cost_of"] == (
+        "shortest slip path")
