@@ -111,15 +111,32 @@ def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
         xs.append(0)
         qs.append(q0)
         init.append(ids[q0])
-    succ = system.succ
+    edges = getattr(system, "edges", None)
+    if edges is not None:  # the explorer's CSR arrays, as plain lists: no edge tuples needed
+        ptr_l, dst_l, bits_l = edges[0].tolist(), edges[1].tolist(), edges[2].tolist()
+
+        def row_of(x: int) -> Iterable[tuple[int, int]]:
+            a, b = ptr_l[x], ptr_l[x + 1]
+            return zip(dst_l[a:b], bits_l[a:b], strict=True)
+    else:
+        succ = system.succ
+
+        def row_of(x: int) -> Iterable[tuple[int, int]]:
+            return ((x2, bits) for x2, bits, _p in succ[x])
+
+    moves: dict[int, tuple[int, ...]] = {}  # (q, label bits) -> successors: one lookup per pair, not per edge
+    span = 1 << len(world.aps)
     k = 0
     while k < len(xs):
         x, q = xs[k], qs[k]
-        row = table[q]
+        qbase = q * span
         out = []
-        for x2, bits, _p in succ[x]:
+        for x2, bits in row_of(x):
             base = x2 * nq
-            for q2 in row[letter(bits)]:
+            q2s = moves.get(qbase + bits)
+            if q2s is None:
+                q2s = moves[qbase + bits] = tuple(table[q][letter(bits)])
+            for q2 in q2s:
                 key = base + q2
                 v = ids.get(key)
                 if v is None:

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -62,6 +62,62 @@ class Defect:
     memory_before: int = -1
 
 
+Edge = tuple[int, int, float]
+
+
+class _EdgeRows(Sequence[tuple[Edge, ...]]):
+    """``succ`` over CSR arrays: a node's row of ``(node', label bits, probability)`` made when asked."""
+
+    def __init__(self, ptr: np.ndarray, dst: np.ndarray, bits: np.ndarray, prob: np.ndarray) -> None:
+        self._arrays = (ptr, dst, bits, prob)
+        self._lists: tuple[list[int], list[int], list[int], list[float]] | None = None
+        self._all: tuple[tuple[Edge, ...], ...] | None = None
+
+    def _rows(self) -> tuple[list[int], list[int], list[int], list[float]]:
+        if self._lists is None:
+            ptr, dst, bits, prob = self._arrays
+            self._lists = (ptr.tolist(), dst.tolist(), bits.tolist(), prob.tolist())
+        return self._lists
+
+    def __len__(self) -> int:
+        return len(self._arrays[0]) - 1
+
+    @overload
+    def __getitem__(self, i: int) -> tuple[Edge, ...]: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> Sequence[tuple[Edge, ...]]: ...
+
+    def __getitem__(self, i: int | slice) -> tuple[Edge, ...] | Sequence[tuple[Edge, ...]]:
+        if self._all is not None or isinstance(i, slice):
+            return self.materialize()[i]
+        n = len(self)
+        if not -n <= i < n:
+            raise IndexError(f"node {i} out of range (0..{n - 1})")
+        i %= n
+        ptr, dst, bits, prob = self._rows()
+        a, b = ptr[i], ptr[i + 1]
+        return tuple(zip(dst[a:b], bits[a:b], prob[a:b], strict=True))
+
+    def materialize(self) -> tuple[tuple[Edge, ...], ...]:
+        """All rows as one tuple (made once)."""
+        if self._all is None:
+            ptr, dst, bits, prob = self._rows()
+            flat = list(zip(dst, bits, prob, strict=True))
+            self._all = tuple(tuple(flat[a:b]) for a, b in itertools.pairwise(ptr))
+        return self._all
+
+    def __iter__(self) -> Iterator[tuple[Edge, ...]]:
+        return iter(self.materialize())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Sequence):
+            return self.materialize() == tuple(other)
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+
 @dataclass(frozen=True, eq=False)
 class InducedSystem:
     """The explicit induced system, nodes numbered in breadth-first order from node 0 (the start).
@@ -83,7 +139,7 @@ class InducedSystem:
     active: tuple[tuple[int, ...], ...]
     memory: tuple[int, ...]
     chosen: tuple[tuple[int, ...] | None, ...]
-    succ: tuple[tuple[tuple[int, int, float], ...], ...]
+    succ: Sequence[tuple[tuple[int, int, float], ...]]
     init_label: int
     parent: tuple[int, ...]
     defects: tuple[Defect, ...]
@@ -98,11 +154,15 @@ class InducedSystem:
     @property
     def n_transitions(self) -> int:
         """Number of transitions (distinct outcomes) between reachable states."""
+        if self.edges is not None:
+            return len(self.edges[1])
         return sum(len(s) for s in self.succ)
 
     @property
     def deterministic(self) -> bool:
         """Every state has at most one successor (true for slip = 0)."""
+        if self.edges is not None:
+            return bool(np.all(np.diff(self.edges[0]) <= 1))
         return all(len(s) <= 1 for s in self.succ)
 
     @property
@@ -199,9 +259,7 @@ def build_induced(
 
 def _from_arrays(world: GridWorld, arr: dict[str, Any]) -> InducedSystem:
     ptr, dst, bits, prob = arr["ptr"], arr["dst"], arr["bits"], arr["prob"]
-    flat = list(zip(dst.tolist(), bits.tolist(), prob.tolist(), strict=True))
-    bounds = ptr.tolist()
-    succ = tuple(tuple(flat[a:b]) for a, b in itertools.pairwise(bounds))
+    succ = _EdgeRows(ptr, dst, bits, prob)  # rows made when asked: the products read the arrays
     chosen_rows = arr["chosen"].tolist()
     has = arr["has_chosen"].tolist()
     chosen = tuple(tuple(c) if h else None for c, h in zip(chosen_rows, has, strict=True))

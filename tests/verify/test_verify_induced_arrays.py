@@ -28,6 +28,8 @@ FIELDS = ("cells", "active", "memory", "chosen", "succ", "init_label", "parent",
 def assert_same(world: GridWorld, policy: Policy) -> InducedSystem:
     a = build_induced(world, policy, method="arrays")
     b = build_reference(world, policy)
+    assert [a.succ[x] for x in range(-1, b.n_states)] == [b.succ[-1], *b.succ]  # rows made one by one
+    assert (a.n_transitions, a.deterministic) == (b.n_transitions, b.deterministic)
     for f in FIELDS:
         assert getattr(a, f) == getattr(b, f), f
     assert a.edges is not None
