@@ -10,6 +10,7 @@ automaton-free lasso semantics (:func:`ltlrl.ltl.evaluate`). Disagreement is an
 from __future__ import annotations
 
 import functools
+import itertools
 import logging
 import os
 import time
@@ -83,8 +84,13 @@ class Product:
         return sum(len(a) for a in self.adj)
 
 
-def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
-    """The reachable product of ``system`` and ``aut`` (integer encodings; one successor lookup per edge)."""
+def build_product(system: InducedSystem, aut: BuchiAutomaton, *, method: str = "auto") -> Product:
+    """The reachable product of ``system`` and ``aut`` (integer encodings; one successor lookup per edge).
+
+    ``method="auto"`` builds it a BFS level at a time with numpy when the system carries its CSR arrays
+    (``ltlrl.verify._product_np``), else (and with ``"loop"``) by the reference loop; same nodes, same
+    numbering, same successor order (a test compares them).
+    """
     world = system.world
     pos = [world.aps.index(ap) if ap in world.aps else -1 for ap in aut.aps]
     cache: dict[int, int] = {}
@@ -112,6 +118,24 @@ def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
         qs.append(q0)
         init.append(ids[q0])
     edges = getattr(system, "edges", None)
+    span = 1 << len(world.aps)
+    if edges is not None and method != "loop":
+        from ltlrl.verify._product_np import product_arrays
+
+        def moves_of(q: int, bits: int) -> tuple[int, ...]:
+            return tuple(table[q][letter(bits)])
+
+        xs_a, qs_a, adj_ptr, adj_dst = product_arrays(edges, qs, system.n_states, nq, moves_of, span)
+        adj_l, bounds = adj_dst.tolist(), adj_ptr.tolist()
+        qs_l = qs_a.tolist()
+        acc = aut.accepting
+        return Product(
+            xs=tuple(xs_a.tolist()),
+            qs=tuple(qs_l),
+            adj=tuple(tuple(adj_l[a:b]) for a, b in itertools.pairwise(bounds)),
+            initial=tuple(init),
+            accepting=tuple(q in acc for q in qs_l),
+        )
     if edges is not None:  # the explorer's CSR arrays, as plain lists: no edge tuples needed
         ptr_l, dst_l, bits_l = edges[0].tolist(), edges[1].tolist(), edges[2].tolist()
 
@@ -125,7 +149,6 @@ def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
             return ((x2, bits) for x2, bits, _p in succ[x])
 
     moves: dict[int, tuple[int, ...]] = {}  # (q, label bits) -> successors: one lookup per pair, not per edge
-    span = 1 << len(world.aps)
     k = 0
     while k < len(xs):
         x, q = xs[k], qs[k]

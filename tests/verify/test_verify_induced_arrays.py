@@ -11,11 +11,13 @@ import pytest
 from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 
-from ltlrl.automata import translate
+from ltlrl.automata import BuchiAutomaton, translate
 from ltlrl.envs import GridWorld, parse_scenario
 from ltlrl.envs.scenario import load_scenario
 from ltlrl.errors import LtlrlError, ScenarioError
+from ltlrl.ltl.formula import Not
 from ltlrl.policy import Policy, read_policy
+from ltlrl.verify.check import build_product
 from ltlrl.verify.induced import InducedSystem, build_induced, build_reference
 from ltlrl.verify.probability import chain_of
 
@@ -23,6 +25,11 @@ ROOT = Path(__file__).resolve().parents[2]
 CASES = sorted(p for p in (ROOT / "verify" / "cases").iterdir() if (p / "policy.json").is_file())
 EXAMPLES = sorted((ROOT / "examples" / "policies").glob("slippery_*.json"))
 FIELDS = ("cells", "active", "memory", "chosen", "succ", "init_label", "parent", "defects")
+
+
+def world_aut(world: GridWorld) -> BuchiAutomaton:
+    assert world.scenario is not None
+    return translate(world.scenario.formula, backend="builtin")
 
 
 def assert_same(world: GridWorld, policy: Policy) -> InducedSystem:
@@ -40,6 +47,16 @@ def assert_same(world: GridWorld, policy: Policy) -> InducedSystem:
         assert (
             np.array_equal(getattr(ca, f), getattr(cb, f)) and getattr(ca, f).dtype == getattr(cb, f).dtype
         ), f
+    aut = world_aut(world)
+    for f in (aut, translate(Not(world.scenario.formula), backend="builtin")) if world.scenario else ():
+        pa, pb = build_product(a, f), build_product(a, f, method="loop")
+        assert (pa.xs, pa.qs, pa.adj, pa.initial, pa.accepting) == (
+            pb.xs,
+            pb.qs,
+            pb.adj,
+            pb.initial,
+            pb.accepting,
+        )
     if b.n_states > 1:  # the same refusal just under the size
         for build in (build_reference, lambda w, p, **k: build_induced(w, p, method="arrays", **k)):
             with pytest.raises(LtlrlError, match="more than"):
