@@ -5,8 +5,10 @@ Usage: ``python bench/verify_prob_bench.py [--sizes 1e3 1e5 1e6] [--no-storm] [-
 Rows:
 
 * *planned* chains: a slippery example with the slippery planner's complete policy (``ltlrl plan``),
-  verified by ``verify_policy`` (the timings it reports: ``induced`` = exploring the chain, today a
-  Python loop; ``probability`` = the three numbers P(task), P(safe), P(both) from the explored chain);
+  verified by ``verify_policy`` (the timings it reports: ``induced`` = exploring the chain, a BFS level at
+  a time in numpy; ``check`` = the products with the automata of φ and ¬φ, the every-path verdict;
+  ``probability`` = the three numbers P(task), P(safe), P(both) from the explored chain), and next to it the
+  reference loop (``build_reference``) exploring the same chain;
 * *generated* chains of about 10³, 10⁵ and 10⁶ states: one robot on an open N × N map with scattered
   obstacles, walking down a shortest-path field towards G with slip 0.1, built directly as arrays
   (``Chain``) — the probability engine's own speed, ``P(!obs U goal)``.
@@ -141,9 +143,15 @@ def bench_planned(label: str, path: str, *, storm: bool, storm_max: int) -> str:
         assert abs(value - pr["both"]) <= 1e-6, (value, pr["both"])
         storm_cell = f"{export + rest:.2f} (P = {value:.6f})"
     tm = cert.timings
+    from ltlrl.envs import GridWorld
+    from ltlrl.verify.induced import build_reference
+
+    t, tc = _clock()  # the reference loop the arrays explorer replaced, on the same policy
+    build_reference(GridWorld.from_scenario(sc), policy)
+    ref_wall, ref_cpu = time.perf_counter() - t, time.process_time() - tc
     return (f"| {label}, planned | {cert.induced_states:,} | {cert.induced_transitions:,} | "
-            f"{tm['induced']:.2f} | {tm['probability']:.2f} | {wall:.2f} ({cpu:.2f}) | {pr['both']:.6f} | "
-            f"{storm_cell} |")
+            f"{tm['induced']:.2f} | {ref_wall:.2f} ({ref_cpu:.2f}) | {tm['check']:.2f} | "
+            f"{tm['probability']:.2f} | {wall:.2f} ({cpu:.2f}) | {pr['both']:.6f} | {storm_cell} |")
 
 
 def bench_generated(target: int, *, storm: bool, storm_max: int) -> str:
@@ -162,8 +170,8 @@ def bench_generated(target: int, *, storm: bool, storm_max: int) -> str:
         value, rest = _storm(text, '(!"obs") U "goal"')
         assert abs(value - solved.value) <= 1e-6, (value, solved.value)
         storm_cell = f"{export + rest:.2f} (P = {value:.6f})"
-    return (f"| generated {side}x{side}, 1 robot | {chain.n:,} | {m:,} | – | {wall:.2f} ({cpu:.2f}) | "
-            f"{wall:.2f} ({cpu:.2f}) | {solved.value:.6f} | {storm_cell} |")
+    return (f"| generated {side}x{side}, 1 robot | {chain.n:,} | {m:,} | – | – | – | "
+            f"{wall:.2f} ({cpu:.2f}) | {wall:.2f} ({cpu:.2f}) | {solved.value:.6f} | {storm_cell} |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -183,9 +191,10 @@ def main(argv: list[str] | None = None) -> int:
             storm = False
     print(f"verifier probabilities, {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}; seconds (CPU in parentheses)\n")
-    print("| chain | states | transitions | explore (s) | P(task), P(safe), P(both) (s) | total (s) | "
-          "P(task and safe) | Storm route: export + build + check (s) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| chain | states | transitions | explore (s) | explore, reference loop (s) | products, every "
+          "path (s) | P(task), P(safe), P(both) (s) | total (s) | P(task and safe) | Storm route: export + "
+          "build + check (s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     if not args.no_planned:
         for label, path in PLANNED:
             print(bench_planned(label, path, storm=storm, storm_max=args.storm_max), flush=True)
