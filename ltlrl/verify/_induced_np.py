@@ -22,6 +22,7 @@ from ltlrl.policy import Policy
 __all__ = ["build_induced_arrays"]
 
 _K = 5  # at most 5 distinct outcomes per agent: the intended cell and the four moves
+_BATCH_OUTCOMES = 1 << 20  # joint outcomes expanded per step (memory: a few tens of bytes each)
 
 
 def _agent_tables(world: GridWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -117,6 +118,9 @@ def build_induced_arrays(world: GridWorld, policy: Policy, *, max_states: int) -
     init_tab = [world.option_initiation(i) for i in range(n)]
     term_tab = [world.option_terminates(i) for i in range(n)]
     oc, op, ov = _agent_tables(world)
+    kk = max(1, int(ov.sum(axis=2).max()))  # outcomes per agent actually used (1 for slip 0): valid first
+    oc, op, ov = oc[:, :, :kk], op[:, :, :kk], ov[:, :, :kk]
+    batch = max(1, _BATCH_OUTCOMES // kk**n)  # nodes per step: bounds the kk**n joint outcomes' arrays
 
     # the decision table
     opt_index = [{name: k for k, name in enumerate(world.option_names(i))} for i in range(n)]
@@ -204,8 +208,10 @@ def build_induced_arrays(world: GridWorld, policy: Policy, *, max_states: int) -
     if total > max_states:
         raise too_many()
     lo = 0
-    fr_cells, fr_act, fr_mem = cells_c[0], act_c[0], mem_c[0]
-    while len(fr_mem):
+    # the queue of found, unexpanded nodes, taken in order a batch at a time (so numbering stays FIFO)
+    q_cells, q_act, q_mem = cells_c[0], act_c[0], mem_c[0]
+    while len(q_mem):
+        fr_cells, fr_act, fr_mem = q_cells[:batch], q_act[:batch], q_mem[:batch]
         nf = len(fr_mem)
         ids = np.arange(lo, lo + nf, dtype=np.int64)
         live = fr_mem >= 0
@@ -249,7 +255,7 @@ def build_induced_arrays(world: GridWorld, policy: Policy, *, max_states: int) -
         if len(er):
             ec, ej = fr_cells[er], joint[er]
             acts = np.stack([act_tab[i][ec[:, i], ej[:, i]] for i in range(n)], axis=1)
-            shape = (len(er),) + (_K,) * n
+            shape = (len(er),) + (kk,) * n
             valid = np.ones(shape, dtype=bool)
             prob = np.ones((len(er),) + (1,) * n, dtype=np.float64)
             ncs = []
@@ -337,13 +343,11 @@ def build_induced_arrays(world: GridWorld, policy: Policy, *, max_states: int) -
             act_c.append(new_act)
             mem_c.append(new_mem)
             par_c.append(new_par)
-            fr_cells, fr_act, fr_mem = new_cells, new_act, new_mem
+            q_cells = np.concatenate([q_cells[nf:], new_cells])
+            q_act = np.concatenate([q_act[nf:], new_act])
+            q_mem = np.concatenate([q_mem[nf:], new_mem])
         else:
-            fr_cells, fr_act, fr_mem = (
-                np.zeros((0, n), dtype=np.int64),
-                np.zeros((0, n), dtype=np.int64),
-                np.zeros(0, dtype=np.int64),
-            )
+            q_cells, q_act, q_mem = q_cells[nf:], q_act[nf:], q_mem[nf:]
         deg_c.append(deg)
         level_defects.sort(key=lambda d: (d[0], d[1]))
         defects.extend(d[2] for d in level_defects)

@@ -151,3 +151,17 @@ def test_random_small_policies(case: tuple[GridWorld, Policy]) -> None:
     system = assert_same(*case)
     event(f"defects: {sorted({d.kind for d in system.defects})}")
     event(f"states: {'1' if system.n_states == 1 else '2-50' if system.n_states <= 50 else '> 50'}")
+
+
+@pytest.mark.parametrize("policy", EXAMPLES, ids=lambda p: p.stem)
+def test_small_batches_number_the_same(policy: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The explorer takes its queue a few nodes at a time when the joint outcomes are many (many agents):
+    numbering stays first-in first-out."""
+    import ltlrl.verify._induced_np as impl
+
+    monkeypatch.setattr(impl, "_BATCH_OUTCOMES", 7)
+    sc = load_scenario(ROOT / "examples" / f"{policy.stem}.toml")
+    world, pol = GridWorld.from_scenario(sc), read_policy(policy)
+    a, b = build_induced(world, pol, method="arrays"), build_reference(world, pol)
+    for f in FIELDS:
+        assert getattr(a, f) == getattr(b, f), f
