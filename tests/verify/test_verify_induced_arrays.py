@@ -165,3 +165,16 @@ def test_small_batches_number_the_same(policy: Path, monkeypatch: pytest.MonkeyP
     a, b = build_induced(world, pol, method="arrays"), build_reference(world, pol)
     for f in FIELDS:
         assert getattr(a, f) == getattr(b, f), f
+
+
+def test_keys_too_wide_fall_back_to_the_loop(monkeypatch: pytest.MonkeyPatch) -> None:
+    import ltlrl.verify._induced_np as impl
+
+    case = CASES[0]
+    world = GridWorld.from_scenario(load_scenario(case / "scenario.toml"))
+    policy = read_policy(case / "policy.json")
+    monkeypatch.setattr(impl, "build_induced_arrays", lambda *a, **k: None)  # as when keys need > 62 bits
+    system = build_induced(world, policy)
+    assert system.edges is None and system.succ == build_reference(world, policy).succ
+    with pytest.raises(ValueError, match="62 bits"):
+        build_induced(world, policy, method="arrays")
