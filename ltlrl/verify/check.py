@@ -20,6 +20,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, cast
 
+import numpy as np
+
 from ltlrl._style import letter_text
 from ltlrl.automata import BuchiAutomaton, available_backends, translate
 from ltlrl.automata.ldba import MAX_LDBA_STATES
@@ -559,7 +561,19 @@ def verify_policy(
         for p, b in bit.items():
             if system.init_label & b:
                 holds_ok[p] = False
-    if mask:
+    edges = system.edges
+    if mask and edges is not None:  # the same scan over the CSR arrays (edges in node order, then row order)
+        hit = np.flatnonzero(edges[2] & mask)
+        if len(hit):
+            seen = int(np.bitwise_or.reduce(edges[2][hit]))
+            for p, b in bit.items():
+                if seen & b:
+                    holds_ok[p] = False
+            if first_bad is None:
+                e = int(hit[0])
+                v = int(np.searchsorted(edges[0], e, side="right")) - 1
+                first_bad = (system.depth(v) + 1, v, int(edges[1][e]))
+    elif mask:
         # nodes are numbered in BFS order, so the first offending edge found leaves a shallowest node
         for v, out in enumerate(system.succ):
             for w, bits, _p in out:

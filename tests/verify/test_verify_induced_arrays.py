@@ -178,3 +178,22 @@ def test_keys_too_wide_fall_back_to_the_loop(monkeypatch: pytest.MonkeyPatch) ->
     assert system.edges is None and system.succ == build_reference(world, policy).succ
     with pytest.raises(ValueError, match="62 bits"):
         build_induced(world, policy, method="arrays")
+
+
+@pytest.mark.parametrize("case", [*CASES, *EXAMPLES], ids=lambda p: p.stem if p.suffix else p.name)
+def test_certificates_are_the_same_from_either_explorer(case: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """End to end: the whole certificate (verdict, products, invariants, probabilities, counterexample)."""
+    import ltlrl.verify.check as check
+    from ltlrl.verify import verify_policy
+
+    if case.suffix:
+        sc, policy = load_scenario(ROOT / "examples" / f"{case.stem}.toml"), read_policy(case)
+    else:
+        sc, policy = load_scenario(case / "scenario.toml"), read_policy(case / "policy.json")
+
+    def cert(method: str) -> dict[str, object]:
+        monkeypatch.setattr(check, "build_induced", lambda w, p, **k: build_induced(w, p, method=method, **k))
+        obj = verify_policy(sc, policy, backend="builtin").to_json()
+        return {k: v for k, v in obj.items() if k not in ("seconds", "timings")}
+
+    assert cert("arrays") == cert("loop")
