@@ -10,6 +10,7 @@ automaton-free lasso semantics (:func:`ltlrl.ltl.evaluate`). Disagreement is an
 from __future__ import annotations
 
 import functools
+import itertools
 import logging
 import os
 import time
@@ -17,7 +18,9 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
+
+import numpy as np
 
 from ltlrl._style import letter_text
 from ltlrl.automata import BuchiAutomaton, available_backends, translate
@@ -83,8 +86,13 @@ class Product:
         return sum(len(a) for a in self.adj)
 
 
-def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
-    """The reachable product of ``system`` and ``aut`` (integer encodings; one successor lookup per edge)."""
+def build_product(system: InducedSystem, aut: BuchiAutomaton, *, method: str = "auto") -> Product:
+    """The reachable product of ``system`` and ``aut`` (integer encodings; one successor lookup per edge).
+
+    ``method="auto"`` builds it a BFS level at a time with numpy when the system carries its CSR arrays
+    (``ltlrl.verify._product_np``), else (and with ``"loop"``) by the reference loop; same nodes, same
+    numbering, same successor order (a test compares them).
+    """
     world = system.world
     pos = [world.aps.index(ap) if ap in world.aps else -1 for ap in aut.aps]
     cache: dict[int, int] = {}
@@ -111,15 +119,49 @@ def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
         xs.append(0)
         qs.append(q0)
         init.append(ids[q0])
-    succ = system.succ
+    edges = getattr(system, "edges", None)
+    span = 1 << len(world.aps)
+    if edges is not None and method != "loop":
+        from ltlrl.verify._product_np import product_arrays
+
+        def moves_of(q: int, bits: int) -> tuple[int, ...]:
+            return tuple(table[q][letter(bits)])
+
+        xs_a, qs_a, adj_ptr, adj_dst = product_arrays(edges, qs, system.n_states, nq, moves_of, span)
+        adj_l, bounds = adj_dst.tolist(), adj_ptr.tolist()
+        qs_l = qs_a.tolist()
+        acc = aut.accepting
+        return Product(
+            xs=tuple(xs_a.tolist()),
+            qs=tuple(qs_l),
+            adj=tuple(tuple(adj_l[a:b]) for a, b in itertools.pairwise(bounds)),
+            initial=tuple(init),
+            accepting=tuple(q in acc for q in qs_l),
+        )
+    if edges is not None:  # the explorer's CSR arrays, as plain lists: no edge tuples needed
+        ptr_l, dst_l, bits_l = edges[0].tolist(), edges[1].tolist(), edges[2].tolist()
+
+        def row_of(x: int) -> Iterable[tuple[int, int]]:
+            a, b = ptr_l[x], ptr_l[x + 1]
+            return zip(dst_l[a:b], bits_l[a:b], strict=True)
+    else:
+        succ = system.succ
+
+        def row_of(x: int) -> Iterable[tuple[int, int]]:
+            return ((x2, bits) for x2, bits, _p in succ[x])
+
+    moves: dict[int, tuple[int, ...]] = {}  # (q, label bits) -> successors: one lookup per pair, not per edge
     k = 0
     while k < len(xs):
         x, q = xs[k], qs[k]
-        row = table[q]
+        qbase = q * span
         out = []
-        for x2, bits, _p in succ[x]:
+        for x2, bits in row_of(x):
             base = x2 * nq
-            for q2 in row[letter(bits)]:
+            q2s = moves.get(qbase + bits)
+            if q2s is None:
+                q2s = moves[qbase + bits] = tuple(table[q][letter(bits)])
+            for q2 in q2s:
                 key = base + q2
                 v = ids.get(key)
                 if v is None:
@@ -137,6 +179,37 @@ def build_product(system: InducedSystem, aut: BuchiAutomaton) -> Product:
 
 # ---------------------------------------------------------------------------------------------------------
 # steps
+
+
+class _NominalRun:
+    """The slip-free run of an induced Markov chain, as a system with one edge per node on it."""
+
+    def __init__(self, system: InducedSystem) -> None:
+        world = system.world
+        n = world.n_agents
+        act = [world.option_action(i) for i in range(n)]
+        self.world, self.init_label = world, system.init_label
+        self.succ: dict[int, tuple[tuple[int, int, float], ...]] = {}
+        x = 0
+        while x not in self.succ:
+            joint, cells = system.chosen[x], system.cells[x]
+            self.succ[x] = ()
+            if joint is None or not system.succ[x]:
+                break
+            want = tuple(int(world.move[cells[i], act[i][cells[i], joint[i]]]) for i in range(n))
+            edge = next((e for e in system.succ[x] if system.cells[e[0]] == want), None)
+            if edge is None:  # slip = 1: the intended move itself may have probability 0
+                break
+            self.succ[x] = (edge,)
+            x = edge[0]
+
+
+def _nominal_cost(system: InducedSystem, aut: BuchiAutomaton) -> tuple[int, int] | None:
+    """``(prefix, cycle)`` of the slip-free run (every robot's intended move), per "Plan cost of a lasso";
+    None when that run does not satisfy the task (or the policy cannot go on along it)."""
+    prod = build_product(cast(InducedSystem, _NominalRun(system)), aut)
+    lasso = best_lasso(prod.adj, prod.initial, prod.accepting)
+    return None if lasso is None else (len(lasso[0]) - 1, len(lasso[1]))
 
 
 class _Runs:
@@ -488,7 +561,19 @@ def verify_policy(
         for p, b in bit.items():
             if system.init_label & b:
                 holds_ok[p] = False
-    if mask:
+    edges = system.edges
+    if mask and edges is not None:  # the same scan over the CSR arrays (edges in node order, then row order)
+        hit = np.flatnonzero(edges[2] & mask)
+        if len(hit):
+            seen = int(np.bitwise_or.reduce(edges[2][hit]))
+            for p, b in bit.items():
+                if seen & b:
+                    holds_ok[p] = False
+            if first_bad is None:
+                e = int(hit[0])
+                v = int(np.searchsorted(edges[0], e, side="right")) - 1
+                first_bad = (system.depth(v) + 1, v, int(edges[1][e]))
+    elif mask:
         # nodes are numbered in BFS order, so the first offending edge found leaves a shallowest node
         for v, out in enumerate(system.succ):
             for w, bits, _p in out:
@@ -521,6 +606,9 @@ def verify_policy(
     if lasso is not None:
         path, cycle = lasso
         cost = (len(path) - 1, len(cycle))
+    if not deterministic:  # the shortest accepting lasso over slip paths is no plan: the slip-free run
+        cost = _nominal_cost(system, aut)
+    if lasso is not None:
         nodes = path[:-1] + cycle
         pre, cyc = runs.steps([prod.xs[k] for k in nodes], [prod.qs[k] for k in nodes], len(path) - 1)
         witness = Lasso(tuple(pre), tuple(cyc), "phi")
@@ -562,6 +650,7 @@ def verify_policy(
         witness=witness,
         counterexample=cex,
         plan_cost=cost,
+        plan_cost_of="run" if deterministic else "slip-free run",
         seconds=seconds,
         timings=timings,
         notion=notion,

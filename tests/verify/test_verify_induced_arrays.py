@@ -11,11 +11,13 @@ import pytest
 from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 
-from ltlrl.automata import translate
+from ltlrl.automata import BuchiAutomaton, translate
 from ltlrl.envs import GridWorld, parse_scenario
 from ltlrl.envs.scenario import load_scenario
 from ltlrl.errors import LtlrlError, ScenarioError
+from ltlrl.ltl.formula import Not
 from ltlrl.policy import Policy, read_policy
+from ltlrl.verify.check import build_product
 from ltlrl.verify.induced import InducedSystem, build_induced, build_reference
 from ltlrl.verify.probability import chain_of
 
@@ -25,9 +27,16 @@ EXAMPLES = sorted((ROOT / "examples" / "policies").glob("slippery_*.json"))
 FIELDS = ("cells", "active", "memory", "chosen", "succ", "init_label", "parent", "defects")
 
 
+def world_aut(world: GridWorld) -> BuchiAutomaton:
+    assert world.scenario is not None
+    return translate(world.scenario.formula, backend="builtin")
+
+
 def assert_same(world: GridWorld, policy: Policy) -> InducedSystem:
     a = build_induced(world, policy, method="arrays")
     b = build_reference(world, policy)
+    assert [a.succ[x] for x in range(-1, b.n_states)] == [b.succ[-1], *b.succ]  # rows made one by one
+    assert (a.n_transitions, a.deterministic) == (b.n_transitions, b.deterministic)
     for f in FIELDS:
         assert getattr(a, f) == getattr(b, f), f
     assert a.edges is not None
@@ -38,6 +47,16 @@ def assert_same(world: GridWorld, policy: Policy) -> InducedSystem:
         assert (
             np.array_equal(getattr(ca, f), getattr(cb, f)) and getattr(ca, f).dtype == getattr(cb, f).dtype
         ), f
+    aut = world_aut(world)
+    for f in (aut, translate(Not(world.scenario.formula), backend="builtin")) if world.scenario else ():
+        pa, pb = build_product(a, f), build_product(a, f, method="loop")
+        assert (pa.xs, pa.qs, pa.adj, pa.initial, pa.accepting) == (
+            pb.xs,
+            pb.qs,
+            pb.adj,
+            pb.initial,
+            pb.accepting,
+        )
     if b.n_states > 1:  # the same refusal just under the size
         for build in (build_reference, lambda w, p, **k: build_induced(w, p, method="arrays", **k)):
             with pytest.raises(LtlrlError, match="more than"):
@@ -132,3 +151,49 @@ def test_random_small_policies(case: tuple[GridWorld, Policy]) -> None:
     system = assert_same(*case)
     event(f"defects: {sorted({d.kind for d in system.defects})}")
     event(f"states: {'1' if system.n_states == 1 else '2-50' if system.n_states <= 50 else '> 50'}")
+
+
+@pytest.mark.parametrize("policy", EXAMPLES, ids=lambda p: p.stem)
+def test_small_batches_number_the_same(policy: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The explorer takes its queue a few nodes at a time when the joint outcomes are many (many agents):
+    numbering stays first-in first-out."""
+    import ltlrl.verify._induced_np as impl
+
+    monkeypatch.setattr(impl, "_BATCH_OUTCOMES", 7)
+    sc = load_scenario(ROOT / "examples" / f"{policy.stem}.toml")
+    world, pol = GridWorld.from_scenario(sc), read_policy(policy)
+    a, b = build_induced(world, pol, method="arrays"), build_reference(world, pol)
+    for f in FIELDS:
+        assert getattr(a, f) == getattr(b, f), f
+
+
+def test_keys_too_wide_fall_back_to_the_loop(monkeypatch: pytest.MonkeyPatch) -> None:
+    import ltlrl.verify._induced_np as impl
+
+    case = CASES[0]
+    world = GridWorld.from_scenario(load_scenario(case / "scenario.toml"))
+    policy = read_policy(case / "policy.json")
+    monkeypatch.setattr(impl, "build_induced_arrays", lambda *a, **k: None)  # as when keys need > 62 bits
+    system = build_induced(world, policy)
+    assert system.edges is None and system.succ == build_reference(world, policy).succ
+    with pytest.raises(ValueError, match="62 bits"):
+        build_induced(world, policy, method="arrays")
+
+
+@pytest.mark.parametrize("case", [*CASES, *EXAMPLES], ids=lambda p: p.stem if p.suffix else p.name)
+def test_certificates_are_the_same_from_either_explorer(case: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """End to end: the whole certificate (verdict, products, invariants, probabilities, counterexample)."""
+    import ltlrl.verify.check as check
+    from ltlrl.verify import verify_policy
+
+    if case.suffix:
+        sc, policy = load_scenario(ROOT / "examples" / f"{case.stem}.toml"), read_policy(case)
+    else:
+        sc, policy = load_scenario(case / "scenario.toml"), read_policy(case / "policy.json")
+
+    def cert(method: str) -> dict[str, object]:
+        monkeypatch.setattr(check, "build_induced", lambda w, p, **k: build_induced(w, p, method=method, **k))
+        obj = verify_policy(sc, policy, backend="builtin").to_json()
+        return {k: v for k, v in obj.items() if k not in ("seconds", "timings")}
+
+    assert cert("arrays") == cert("loop")
