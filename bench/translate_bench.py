@@ -387,7 +387,7 @@ for text in sys.argv[1:]:
     c0 = time.process_time()
     translate_builtin(f)
     times.append(time.process_time() - c0)
-print(statistics.median(times))
+print(statistics.median(times), translate_builtin.__code__.co_filename)
 """
 
 
@@ -404,9 +404,13 @@ def dwyer_section(rounds: int, against: list[str]) -> None:
             env = dict(os.environ)
             if path is not None:
                 env["PYTHONPATH"] = path + os.pathsep + env.get("PYTHONPATH", "")
+            # ``python -c`` puts the working directory first on sys.path: run in the version's own tree
             res = subprocess.run([sys.executable, "-c", _DWYER_COLD, *texts], capture_output=True, text=True,
-                                 env=env, timeout=600, check=True)
-            results[name].append(float(res.stdout.split()[-1]))
+                                 env=env, cwd=path or ROOT, timeout=600, check=True)
+            value, source = res.stdout.split()[-2:]
+            if path is not None and not source.startswith(os.path.abspath(path)):
+                raise SystemExit(f"--against {path}: the subprocess imported ltlrl from {source}")
+            results[name].append(float(value))
     print(f"### The 55 Dwyer patterns, cold, {rounds} interleaved rounds\n")
     print("| version | median of the rounds' median CPU ms | ratio to this checkout (median per round) |")
     print("|---|---:|---:|")
