@@ -20,7 +20,8 @@ from ltlrl.ltl.formula import Formula, Not
 
 # label -> states the built-in translator needs where it is still above Spot's size (keep it shrinking).
 LARGER_THAN_SPOT = {
-    "dac-41": 6, "dac-43": 7, "dac-45": 16, "dac-55": 8, "sb-21": 11, "hkrss-30": 6, "!sb-9": 6, "!hkrss-52": 6,
+    "dac-41": 6, "dac-43": 7, "dac-45": 16, "dac-55": 8, "sb-21": 11, "hkrss-30": 6,
+    "!sb-9": 6, "!hkrss-52": 6,
 }
 SUITE = spot_suite()
 
