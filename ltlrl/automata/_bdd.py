@@ -299,10 +299,11 @@ class GuardAlgebra:
                 r = vals[0] | vals[1]
             elif isinstance(f, Implies):
                 r = ~vals[0] | vals[1]
-            elif isinstance(f, Equiv):
-                r = ~(vals[0] ^ vals[1])
-            else:  # Xor (check_guard rejected everything else)
-                r = vals[0] ^ vals[1]
+            else:  # Equiv or Xor (check_guard rejected everything else); dd.cudd has no ``^``
+                x, y = vals
+                r = (x & ~y) | (~x & y)
+                if isinstance(f, Equiv):
+                    r = ~r
             memo[id(f)] = r
         return memo[id(guard)]
 

@@ -137,3 +137,11 @@ def test_printing_leaves_no_bdd_in_a_reference_cycle() -> None:
         gc.set_debug(0)
         gc.garbage.clear()
     assert not in_cycles, in_cycles[:3]
+
+
+@pytest.mark.parametrize("bdd", available_bdd_backends())
+def test_xor_and_equivalence_guards_on_every_backend(bdd: str) -> None:
+    g = algebra(bdd)
+    index = {"a": 0, "b": 1}
+    assert str(g.to_formula(g.from_formula(parse("a xor b"), index), ("a", "b"))) == "a & !b | !a & b"
+    assert str(g.to_formula(g.from_formula(parse("a <-> b"), index), ("a", "b"))) == "a & b | !a & !b"
