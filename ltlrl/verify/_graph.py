@@ -2,12 +2,38 @@
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 from collections.abc import Iterable, Sequence
 
 from ltlrl._graphs import scc_ids
 
-__all__ = ["accepting_components", "best_lasso", "bfs", "path_to", "scc_ids", "shortest_cycle"]
+__all__ = ["accepting_components", "best_lasso", "bfs", "components", "path_to", "scc_ids", "shortest_cycle"]
+
+
+#: Above this many nodes the strongly connected components come from scipy (same partition, compiled).
+SCIPY_SCC_MIN = 20_000
+
+
+def components(adj: Sequence[Sequence[int]], *, scipy_min: int | None = None) -> Sequence[int]:
+    """A component id per node (only the partition matters to the callers): Tarjan's loop
+    (:func:`scc_ids`) on small graphs, ``scipy.sparse.csgraph.connected_components(connection="strong")``
+    from ``scipy_min`` nodes on (default :data:`SCIPY_SCC_MIN`); a test checks both partitions agree."""
+    n = len(adj)
+    if n < (SCIPY_SCC_MIN if scipy_min is None else scipy_min):
+        return scc_ids(adj)
+    import numpy as np
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    deg = np.fromiter(map(len, adj), dtype=np.int64, count=n)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(deg, out=indptr[1:])
+    indices = np.fromiter(itertools.chain.from_iterable(adj), dtype=np.int64, count=int(indptr[-1]))
+    graph = csr_matrix((np.ones(len(indices), dtype=np.int8), indices, indptr), shape=(n, n))
+    _n, labels = connected_components(graph, directed=True, connection="strong")
+    out: list[int] = labels.tolist()
+    return out
 
 
 def accepting_components(
@@ -96,7 +122,7 @@ def best_lasso(
     """
     if not any(accepting):
         return None
-    comp = scc_ids(adj)
+    comp = components(adj)
     good = accepting_components(adj, comp, [v for v, a in enumerate(accepting) if a])
     if not good:
         return None

@@ -197,3 +197,13 @@ def test_certificates_are_the_same_from_either_explorer(case: Path, monkeypatch:
         return {k: v for k, v in obj.items() if k not in ("seconds", "timings")}
 
     assert cert("arrays") == cert("loop")
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(1, 40).flatmap(lambda n: st.lists(st.lists(st.integers(0, n - 1), max_size=3), min_size=n,
+                                                     max_size=n)))
+def test_scipy_components_partition_like_tarjan(adj: list[list[int]]) -> None:
+    from ltlrl.verify._graph import components, scc_ids
+
+    a, b = scc_ids(adj), components(adj, scipy_min=0)
+    assert all((a[u] == a[v]) == (b[u] == b[v]) for u in range(len(adj)) for v in range(len(adj)))
