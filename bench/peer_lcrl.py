@@ -63,8 +63,14 @@ def _shortest_path(grid: dict[str, Any]) -> int | None:
     return None
 
 
-def _build(grid: dict[str, Any]) -> tuple[Any, Any]:
-    """The LCRL MDP (a step-counting SlipperyGrid) and the LDBA of ``F goal & G !unsafe``."""
+def _build(grid: dict[str, Any], *, slip: float = 0.0, slip_model: str = "ltlrl",
+           until: bool = False) -> tuple[Any, Any]:
+    """The LCRL MDP (a step-counting SlipperyGrid) and the LDBA of ``F goal & G !unsafe`` (``until``:
+    ``!unsafe U goal``, whose accepting state stays accepting whatever comes after the goal).
+
+    ``slip_model = "lcrl"`` is SlipperyGrid's own: with probability ``slip`` a uniformly random action of
+    the five (``stay`` included); ``"ltlrl"`` is the model ``ltlrl verify`` checks against: a random one of
+    the four moves."""
     from lcrl.automata.ldba import LDBA
     from lcrl.environments.SlipperyGrid import SlipperyGrid
 
@@ -75,10 +81,18 @@ def _build(grid: dict[str, Any]) -> tuple[Any, Any]:
 
         def step(self, action: str) -> Any:
             self.steps += 1
+            if slip_model == "ltlrl" and slip > 0.0:
+                if random.random() < slip:
+                    action = random.choice(self.action_space[:4])
+                saved, self.slip_probability = self.slip_probability, 0.0
+                try:
+                    return super().step(action)
+                finally:
+                    self.slip_probability = saved
             return super().step(action)
 
     mdp = CountingGrid(
-        shape=list(grid["shape"]), initial_state=list(grid["start"]), slip_probability=0.0, sink_states=[]
+        shape=list(grid["shape"]), initial_state=list(grid["start"]), slip_probability=slip, sink_states=[]
     )
     labels = np.empty(tuple(grid["shape"]), dtype=object)
     labels.fill("safe")
@@ -99,7 +113,7 @@ def _build(grid: dict[str, Any]) -> tuple[Any, Any]:
                 self.automaton_state = -1
             elif "goal" in label:
                 self.automaton_state = 1
-        elif self.automaton_state == 1 and "unsafe" in label:
+        elif self.automaton_state == 1 and "unsafe" in label and not until:
             self.automaton_state = -1
         return int(self.automaton_state)
 
@@ -129,6 +143,26 @@ def _test(task: Any, mdp: Any, ldba: Any, iterations: int, n_tests: int) -> tupl
     return successes, lengths
 
 
+def _write_greedy(task: Any, mdp: Any, grid: dict[str, Any], seed: int, folder: str) -> None:
+    """The greedy action of LCRL's Q table per (row, column, automaton state) as JSON (ties to the first
+    action, LCRL's order; a state LCRL never visited: ``null``), for ``bench/lcrl_policy.py``."""
+    rows, cols = grid["shape"]
+    actions = mdp.action_space
+    table = {}
+    for r in range(rows):
+        for c in range(cols):
+            for q in (0, 1):
+                key = str([r, c, q])
+                if key in task.Q:
+                    qs = [task.Q[key][a] for a in actions]
+                    table[f"{r},{c},{q}"] = actions[int(np.argmax(qs))]
+                else:
+                    table[f"{r},{c},{q}"] = None
+    path = os.path.join(folder, f"{grid.get('name', 'grid')}_seed{seed}.json")
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump({"grid": grid, "seed": seed, "actions": actions, "greedy": table}, fh)
+
+
 def run_seed(
     grid: dict[str, Any],
     seed: int,
@@ -140,6 +174,10 @@ def run_seed(
     epsilon: float,
     n_tests: int,
     decay: bool = False,
+    slip: float = 0.0,
+    slip_model: str = "ltlrl",
+    until: bool = False,
+    policy_out: str | None = None,
 ) -> dict[str, Any]:
     """Train LCRL's tabular Q-learning with one seed and evaluate it; a JSON-ready row."""
     from lcrl.core.lcrl_core import LCRL
@@ -147,7 +185,7 @@ def run_seed(
     # LCRL draws from the global `random` module (and numpy's): seeding them is the only way in.
     random.seed(seed)
     np.random.seed(seed)
-    mdp, ldba = _build(grid)
+    mdp, ldba = _build(grid, slip=slip, slip_model=slip_model, until=until)
     task = LCRL(mdp, ldba, discount, learning_rate, decaying_learning_rate=decay, epsilon=epsilon)
     t0, c0 = time.perf_counter(), time.process_time()
     with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):  # LCRL prints every episode
@@ -155,6 +193,8 @@ def run_seed(
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     env_steps = mdp.steps
     successes, lengths = _test(task, mdp, ldba, iterations, n_tests)
+    if policy_out is not None:
+        _write_greedy(task, mdp, grid, seed, policy_out)
     return {
         "scenario": grid.get("name", "grid"),
         "seed": seed,
@@ -175,7 +215,9 @@ def run_seed(
             "episode_num": episodes,
             "iteration_num_max": iterations,
             "tests": n_tests,
-            "slip_probability": 0.0,
+            "slip_probability": slip,
+            "slip_model": slip_model,
+            "task": "!unsafe U goal" if until else "F goal & G !unsafe",
         },
         "lcrl_version": metadata.version("lcrl"),
     }
@@ -196,6 +238,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--decaying-learning-rate", action="store_true",
                    help="anneal the learning rate to 0.1 (LCRL's class default; train() turns it off)")
     p.add_argument("--tests", type=int, default=100, help="greedy test rollouts (LCRL's train() uses 100)")
+    p.add_argument("--slip", type=float, default=0.0, help="slip probability (SlipperyGrid's default: 0.15)")
+    p.add_argument("--slip-model", choices=("ltlrl", "lcrl"), default="ltlrl",
+                   help="ltlrl: a slip is a random one of the four moves (what ltlrl verifies against); "
+                        "lcrl: SlipperyGrid's own, a random one of the five actions")
+    p.add_argument("--until", action="store_true",
+                   help="the task !unsafe U goal instead of F goal & G !unsafe")
+    p.add_argument("--policy-out", metavar="DIR", default=None,
+                   help="write the greedy table per seed to DIR/<name>_seed<S>.json (bench/lcrl_policy.py)")
     args = p.parse_args(argv)
     try:
         grid = json.loads(args.grid)
@@ -222,6 +272,10 @@ def main(argv: list[str] | None = None) -> int:
             epsilon=args.epsilon,
             n_tests=args.tests,
             decay=args.decaying_learning_rate,
+            slip=args.slip,
+            slip_model=args.slip_model,
+            until=args.until,
+            policy_out=args.policy_out,
         )
         print(json.dumps(row), flush=True)
     return 0

@@ -190,6 +190,10 @@ def section_learning_and_after(w: _Writer) -> None:
         w.copy("learn_plan.png", run / "plan.png")
         wrun = write_run(Path(tmp) / "warehouse", wh, learn(wh, seed=SEED), optimal=False)
         w.copy("learn_curve.png", wrun / "curve.png")
+        # "When robots slip": the most likely run of the learned policy, ⚠ where one slip is fatal
+        slippery = load_scenario(ROOT / "examples" / "slippery_reach_avoid.toml")
+        srun = write_run(Path(tmp) / "slippery", slippery, learn(slippery, seed=SEED), optimal=False)
+        w.copy("learn_slip_plan.png", srun / "plan.png")
 
     cert = verify_policy(sc, res.policy, backend="builtin")
     w.dot("verify_product_5x5", product_dot(cert))

@@ -56,6 +56,7 @@ from ltlrl.learning._slip_product import (
     SlipTables,
     build_tables,
     chain_probability,
+    chosen_nodes,
     joint_probs,
     solve_sparse,
     true_theta,
@@ -145,12 +146,19 @@ def _q_values(tab: SlipTables, theta: np.ndarray, w: np.ndarray) -> np.ndarray:
     x = w.reshape((tab.n,) + (D,) * n)  # axis 1 + (n - 1 - i) is agent i
     for i in range(n):
         axis = n - i
-        x = np.moveaxis(np.tensordot(x, theta, axes=([axis], [1])), -1, axis)
+        xi = np.moveaxis(x, axis, -1)  # [..., d]
+        out = np.zeros(xi.shape)
+        for d in range(D):  # elementwise, no BLAS (its threads contend on a busy machine)
+            out += xi[..., d, None] * theta[:, d]
+        x = np.moveaxis(out, -1, axis)
     return x.reshape(tab.n, -1)
 
 
 def _outcome_values(tab: SlipTables, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(w[N, K], pick[N, K])``: the best candidate's value per joint outcome (0 when rejected)."""
+    if tab.cand.shape[2] == 1:
+        c = tab.cand[:, :, 0]
+        return np.where(c >= 0, v[np.maximum(c, 0)], 0.0), np.zeros(c.shape, dtype=np.int64)
     vv = np.where(tab.cand >= 0, v[np.maximum(tab.cand, 0)], -1.0)
     pick = np.argmax(vv, axis=2)
     w = np.take_along_axis(vv, pick[:, :, None], axis=2)[:, :, 0]
@@ -164,7 +172,7 @@ def _evaluate(tab: SlipTables, theta: np.ndarray, move: np.ndarray, pick: np.nda
     from scipy.sparse import coo_matrix, identity
     n_nodes = tab.n
     probs = joint_probs(theta, move, tab.n_agents)
-    chosen = np.take_along_axis(tab.cand, pick[:, :, None].astype(np.int64), axis=2)[:, :, 0].astype(np.int64)
+    chosen = chosen_nodes(tab, pick)
     keep = (probs > 0.0) & (chosen >= 0)
     src = np.nonzero(keep)[0]
     dst = chosen[keep]
@@ -202,7 +210,8 @@ def _stays(n_agents: int) -> np.ndarray:
 
 
 def solve_model(tab: SlipTables, theta: np.ndarray, *, gamma_b: float, move: np.ndarray | None = None,
-                max_iterations: int = 200) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+                value: np.ndarray | None = None, max_iterations: int = 200
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Policy iteration on the accepting-visit objective of the model ``theta``.
 
     Returns ``(move[N], pick[N, K], value[N], iterations)``; ties go to the current action, then to the
@@ -214,7 +223,7 @@ def solve_model(tab: SlipTables, theta: np.ndarray, *, gamma_b: float, move: np.
     r = np.where(tab.accepting, 1.0 - gamma_b, 0.0)
     if move is None:
         move = np.full(n_nodes, int(np.argmax(stays)), dtype=np.int64)
-    v = np.zeros(n_nodes)
+    v = np.zeros(n_nodes) if value is None else value
     _, pick = _outcome_values(tab, v)
     it = 0
     for it in range(1, max_iterations + 1):  # noqa: B007 - reported
@@ -225,10 +234,13 @@ def solve_model(tab: SlipTables, theta: np.ndarray, *, gamma_b: float, move: np.
         best = q.max(axis=1)
         better = best > cur + IMPROVE_TOL * np.maximum(1.0, np.abs(cur))
         # the memory too: switch a pick only for a strictly better candidate
-        vv = np.where(tab.cand >= 0, v[np.maximum(tab.cand, 0)], -1.0)
-        old = np.take_along_axis(vv, pick[:, :, None], axis=2)[:, :, 0]
-        newv = np.take_along_axis(vv, new_pick[:, :, None], axis=2)[:, :, 0]
-        pick_better = newv > old + IMPROVE_TOL
+        if tab.cand.shape[2] == 1:
+            pick_better = np.zeros(pick.shape, dtype=bool)
+        else:
+            vv = np.where(tab.cand >= 0, v[np.maximum(tab.cand, 0)], -1.0)
+            old = np.take_along_axis(vv, pick[:, :, None], axis=2)[:, :, 0]
+            newv = np.take_along_axis(vv, new_pick[:, :, None], axis=2)[:, :, 0]
+            pick_better = newv > old + IMPROVE_TOL
         if not better.any() and not pick_better.any():
             break
         pick = np.where(pick_better, new_pick, pick)
@@ -334,7 +346,10 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
     def theta_hat() -> np.ndarray:
         return estimate_theta(seen)
 
-    move, pick, v, _ = solve_model(tab, theta_hat(), gamma_b=gamma_b)
+    # before the first round the robots explore at random (nothing to be greedy on yet)
+    move = np.full(tab.n, int(np.argmax(_stays(n))), dtype=np.int64)
+    pick = np.zeros(tab.cand.shape[:2], dtype=np.int64)
+    v = np.zeros(tab.n)
     out = SlipOutcome(tables=tab, move=move, pick=pick, start=_start_node(tab, v), probability=-1.0,
                       model_probability=0.0, exact=True, reached=np.zeros(0, dtype=np.int64), residual=0.0,
                       steps=0, episodes=0, rounds=0, stop="budget", interrupted=False, theta=theta_hat(),
@@ -347,6 +362,7 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
     move_l = move.tolist()
     step = 0
     next_round = FIRST_ROUND
+    eps_now = 1.0
     prev_p: float | None = None
     node = out.start
     ep_t = 0
@@ -362,7 +378,7 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
                 uni = rng.random(block)
                 ints = rng.integers(D ** n, size=block)
                 ui = 0
-            a = int(ints[ui]) if uni[ui] < eps else move_l[node]
+            a = int(ints[ui]) if uni[ui] < eps_now else move_l[node]
             ui += 1
             acts = [(a // D ** i) % D for i in range(n)]
             cells2 = list(world.step(cells, acts, rng))
@@ -390,8 +406,9 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
             if step >= next_round or step == budget:
                 next_round *= 2
                 th = theta_hat()
-                move, pick, v, iters = solve_model(tab, th, gamma_b=gamma_b, move=move)
+                move, pick, v, iters = solve_model(tab, th, gamma_b=gamma_b, move=move, value=v)
                 move_l = move.tolist()
+                eps_now = eps
                 start = _start_node(tab, v)
                 exact = chain_probability(tab, truth, move, pick, start)
                 model = chain_probability(tab, th, move, pick, start)
@@ -457,20 +474,23 @@ def _complete(aut: BuchiAutomaton) -> tuple[BuchiAutomaton, int | None]:
     return BuchiAutomaton(aut.aps, aut.n_states + 1, aut.initial, aut.accepting, tuple(edges), name), sink
 
 
-def _stay_closure(world: GridWorld, seeds: set[tuple[int, ...]]) -> set[tuple[int, ...]]:
-    """Joint cells reachable from ``seeds`` when every robot stays (and may slip to any neighbour)."""
-    move = np.asarray(world.move).tolist()
-    seen = set(seeds)
-    todo = list(seeds)
+def _stay_closure(world: GridWorld, seeds: np.ndarray) -> np.ndarray:
+    """Joint states reachable from the joint states ``seeds`` when every robot stays (and may slip to any
+    neighbour), breadth first in numpy."""
     n = world.n_agents
-    while todo:
-        cells = todo.pop()
-        for j in range(D ** n):
-            nxt = tuple(move[cells[i]][(j // D ** i) % D] for i in range(n))
-            if nxt not in seen:
-                seen.add(nxt)
-                todo.append(nxt)
-    return seen
+    move = np.asarray(world.move, dtype=np.int64)
+    radix = np.asarray(world.radix, dtype=np.int64)
+    digits = np.array([[(j // D ** i) % D for i in range(n)] for j in range(D ** n)], dtype=np.int64)
+    seen = np.zeros(world.n_joint, dtype=bool)
+    frontier = np.unique(seeds)
+    seen[frontier] = True
+    while frontier.shape[0]:
+        cells = world.decode_batch(frontier)  # [B, n]
+        nxt = move[cells[:, None, :], digits[None, :, :]]  # [B, K, n]
+        codes = np.unique((nxt * radix).sum(axis=2))
+        frontier = codes[~seen[codes]]
+        seen[frontier] = True
+    return np.flatnonzero(seen)
 
 
 def make_policy(out: SlipOutcome, *, scenario_sha256: str, formula: str, meta: dict[str, Any]) -> Any:
@@ -489,43 +509,51 @@ def make_policy(out: SlipOutcome, *, scenario_sha256: str, formula: str, meta: d
     cells_of = w.cells
     aps = frozenset(aut.aps)
     truth = true_theta(w.slip)
+    move_tab = np.asarray(w.move, dtype=np.int64)
+    radix = np.asarray(w.radix, dtype=np.int64)
+    digits = np.array([[(j // D ** i) % D for i in range(n)] for j in range(D ** n)], dtype=np.int64)
 
     def pos(cells: Any) -> tuple[tuple[int, int], ...]:
         return tuple(cells_of[int(c)] for c in cells)
 
     decisions: dict[Any, tuple[str, ...]] = {}
     memory: dict[Any, int] = {}
-    sink_seeds: set[tuple[int, ...]] = set()
-    move_tab = np.asarray(w.move)
+    seeds: list[np.ndarray] = []
     if out.start < 0:
-        sink_seeds.add(tuple(int(c) for c in w.start))
+        seeds.append(np.array([w.encode(w.start)], dtype=np.int64))
     elif tab.init_cand.shape[0] > 1:
         b0 = w.label(w.start, w.start)
         memory[(pos(w.start), idle, aut.initial, w.label_set(b0) & aps)] = int(tab.codes[out.start] % n_q)
     reached = out.reached
     if reached.shape[0]:
-        probs = joint_probs(truth, out.move[reached], n)
-        for x, row in zip(reached.tolist(), probs, strict=True):
-            m = int(out.move[x])
-            cells = tab.cells[x]
-            q = int(tab.codes[x] % n_q)
-            decisions[(pos(cells), q, idle)] = tuple(ACTIONS[(m // D ** i) % D] for i in range(n))
-            for j in np.flatnonzero(row > 0.0).tolist():
-                cand = tab.cand[x, j]
-                nxt = tuple(int(move_tab[cells[i], (j // D ** i) % D]) for i in range(n))
-                k = int((cand >= 0).sum())
-                if k == 0:
-                    sink_seeds.add(nxt)
-                elif k > 1:
-                    bits = w.label(tuple(int(c) for c in cells), nxt)
-                    memory[(pos(nxt), idle, q, w.label_set(bits) & aps)] = int(
-                        tab.codes[int(cand[out.pick[x, j]])] % n_q)
-    if sink_seeds:
+        moves = out.move[reached]
+        move_names = {int(m): tuple(ACTIONS[(int(m) // D ** i) % D] for i in range(n))
+                      for m in np.unique(moves)}
+        qs = (tab.codes[reached] % n_q).tolist()
+        for cells, q, m in zip(tab.cells[reached].tolist(), qs, moves.tolist(), strict=True):
+            decisions[(pos(cells), q, idle)] = move_names[m]
+        probs = joint_probs(truth, moves, n)  # [B, K]
+        cand = tab.cand[reached]  # [B, K, k]
+        count = (cand >= 0).sum(axis=2)
+        live = probs > 0.0
+        rows, js = np.nonzero(live & (count == 0))
+        if rows.shape[0]:  # rejected steps: the memory enters its sink in the next joint state
+            nxt = move_tab[tab.cells[reached[rows]], digits[js]]
+            seeds.append((nxt * radix).sum(axis=1))
+        rows, js = np.nonzero(live & (count > 1))
+        for r, j in zip(rows.tolist(), js.tolist(), strict=True):
+            x = int(reached[r])
+            cells = tuple(int(c) for c in tab.cells[x])
+            nxt_t = tuple(int(move_tab[cells[i], digits[j, i]]) for i in range(n))
+            bits = w.label(cells, nxt_t)
+            memory[(pos(nxt_t), idle, int(tab.codes[x] % n_q), w.label_set(bits) & aps)] = int(
+                tab.codes[int(tab.cand[x, j, out.pick[x, j]])] % n_q)
+    if seeds and sum(a.shape[0] for a in seeds):
         if sink is None:
             raise LtlrlError("internal error: a rejected step needs the sink of the memory automaton")
         stay = ("stay",) * n
-        for cells in _stay_closure(w, sink_seeds):
-            decisions[(pos(cells), sink, idle)] = stay
+        for s in _stay_closure(w, np.concatenate(seeds)).tolist():
+            decisions[(pos(w.decode(s)), sink, idle)] = stay
     return Policy(scenario_sha256, formula, w.agent_names, names, memory_aut, decisions, memory, meta)
 
 

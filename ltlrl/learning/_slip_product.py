@@ -26,8 +26,8 @@ from ltlrl.automata.buchi import BuchiAutomaton
 from ltlrl.envs.world import GridWorld
 from ltlrl.errors import LtlrlError
 
-__all__ = ["ChainValue", "D", "SlipTables", "build_tables", "chain_probability", "joint_probs",
-           "solve_sparse", "true_theta"]
+__all__ = ["ChainValue", "D", "SlipTables", "build_tables", "chain_probability", "chosen_nodes",
+           "joint_probs", "solve_sparse", "true_theta"]
 
 #: Displacements per agent (the five primitive actions' cells).
 D = 5
@@ -84,6 +84,13 @@ class SlipTables:
     def n_moves(self) -> int:
         """Joint primitive actions ``5**n``."""
         return int(D ** self.n_agents)
+
+
+def chosen_nodes(tab: SlipTables, pick: np.ndarray) -> np.ndarray:
+    """``int64[N, K]``: the candidate ``pick`` chooses per joint outcome (-1 where the step is rejected)."""
+    if tab.cand.shape[2] == 1:
+        return tab.cand[:, :, 0].astype(np.int64)
+    return np.take_along_axis(tab.cand, pick[:, :, None].astype(np.int64), axis=2)[:, :, 0].astype(np.int64)
 
 
 def joint_probs(theta: np.ndarray, moves: np.ndarray, n_agents: int) -> np.ndarray:
@@ -307,7 +314,7 @@ def chain_probability(tab: SlipTables, theta: np.ndarray, move: np.ndarray, pick
     fail = n_nodes
     probs = joint_probs(theta, move, tab.n_agents)  # [N, K]
     k_out = probs.shape[1]
-    chosen = np.take_along_axis(tab.cand, pick[:, :, None].astype(np.int64), axis=2)[:, :, 0].astype(np.int64)
+    chosen = chosen_nodes(tab, pick)
     dst = np.where(chosen >= 0, chosen, fail)
     keep = probs > 0.0
     src = np.repeat(np.arange(n_nodes), k_out).reshape(n_nodes, k_out)[keep]
