@@ -77,6 +77,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lcrl-python", default=sys.executable)
     args = ap.parse_args(argv)
 
+    probe = subprocess.run([args.lcrl_python, "-c", "import lcrl.core.lcrl_core"], capture_output=True,
+                           text=True, timeout=120, check=False)
+    if probe.returncode != 0:
+        print(f"LCRL is not importable with {args.lcrl_python} (pip install lcrl): skipped")
+        return 0
+
     from ltlrl.bench.harness import peer_grid
     from ltlrl.learning import learn
     from ltlrl.plan import plan_max_probability

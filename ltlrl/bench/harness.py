@@ -49,6 +49,8 @@ COMPONENT_SCRIPTS: tuple[tuple[str, str], ...] = (
     ("bench/learn_corpus.py", "Learner on random scenarios"),
     ("bench/plan_bench.py", "Exact planner"),
     ("bench/plan_slip_bench.py", "Exact planner with slip (maximal probability)"),
+    ("bench/learn_slip_bench.py", "Learner with slip (maximal probability)"),
+    ("bench/lcrl_policy.py", "LCRL on slippery grids"),
     ("bench/verify_bench.py", "Verifier"),
     ("bench/hardening_bench.py", "Hardening: refusals and interrupts"),
     ("bench/gamma_effect.py", "The γ effect (paper, Figures 2.5a/b)"),

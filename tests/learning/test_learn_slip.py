@@ -193,3 +193,21 @@ def test_learner_imports_neither_the_planner_nor_the_verifier() -> None:
                      [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
             bad += [f"{path.name}: {n}" for n in names if n.startswith(("ltlrl.plan", "ltlrl.verify"))]
     assert not bad
+
+
+def test_lcrl_converter_gives_a_complete_policy_the_verifier_reads() -> None:
+    # bench/lcrl_policy.py maps LCRL's greedy (row, column, automaton state) table to a policy file
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("lcrl_policy", ROOT / "bench" / "lcrl_policy.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    sc = mod.scenario_for(3, 0.1)
+    # right along the top row, then down the last column (the 3x3 map's gap is there)
+    greedy = {f"{r},{c},0": ("down" if c == 2 else "right") for r in range(3) for c in range(3)}
+    cert = verify_policy(sc, mod.to_policy(sc, greedy), min_probability=0.0)
+    assert 0.0 < cert.probability["both"] <= plan_max_probability(sc).probability + 1e-9
+    # never visited by LCRL: stay (only slips move the robot, and a random walk finds the goal sometimes)
+    idle = verify_policy(sc, mod.to_policy(sc, {}), min_probability=0.0).probability["both"]
+    assert idle < cert.probability["both"]
