@@ -97,12 +97,16 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|")
     for case in dict.fromkeys(r["case"] for r in rows):
         rs = [r for r in rows if r["case"] == case]
-        ok = all(r["verdict"] in ("certified", "-") or r["verdict"].startswith("verify:") for r in rs)
+        passed = sum(r["certified"] for r in rs)
         checked = sum(r["verdict"] == "certified" for r in rs)
+        late = sum(r["verdict"].startswith("verify:") for r in rs)
+        wrong = passed - checked - late
+        verdict = ("— (the check failed: P = 0, nothing to certify)" if passed == 0 else
+                   f"{'yes' if wrong == 0 else 'NO'}: {checked}/{passed} certified"
+                   + (f", {late} not finished in {args.verify_timeout:g} s" if late else ""))
         print(f"| {case} | {min(r['p'] - r['pmax'] for r in rs):+.4f} | "
               f"{statistics.median(r['cpu'] for r in rs):.2f} | "
-              f"{statistics.median(r['steps'] for r in rs):,.0f} | "
-              f"{'yes' if ok else 'NO'} ({checked}/{sum(r['certified'] for r in rs)} verified) |")
+              f"{statistics.median(r['steps'] for r in rs):,.0f} | {verdict} |")
     print()
     print(f"command: python bench/learn_slip_bench.py --seeds {args.seeds}{' --quick' if args.quick else ''}")
     return 0
