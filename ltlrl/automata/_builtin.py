@@ -7,16 +7,23 @@ from __future__ import annotations
 
 from typing import Any
 
-from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes
-from ltlrl.automata._reduce import Ba, reduce_ba
-from ltlrl.automata._translate_degen import degeneralize
-from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, build_tgba
-from ltlrl.automata._translate_wdba import minimize_wdba, try_wdba
+from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
+from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, deterministic, reduce_ba
+from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
+from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, Tgba, build_tgba
+from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
 from ltlrl.automata.buchi import MAX_APS, BuchiAutomaton
 from ltlrl.errors import AutomatonTooLarge, InvalidAutomatonError
-from ltlrl.ltl.formula import Atom, Formula, Not
+from ltlrl.ltl.formula import TRUE, And, Atom, Finally, Formula, Globally, Not, is_propositional
 
 __all__ = ["translate_builtin"]
+
+#: A top-level conjunct is tested for validity only when its negation needs at most this many states.
+VALIDITY_CHECK_STATES = 64
+#: The subset construction of the weak deterministic automaton step gives up past this many subsets.
+WDBA_LIMIT = 64
+#: The second degeneralization order is tried only when the first gives at most this many states.
+SECOND_ORDER_LIMIT = 128
 
 
 def _atoms(f: Formula) -> set[str]:
@@ -25,34 +32,63 @@ def _atoms(f: Formula) -> set[str]:
 
 
 def _size(ba: Ba, g: GuardAlgebra) -> tuple[int, int, int]:
-    nondet = False
-    for out in ba.succ:
-        seen = g.false
-        for m in out.values():
-            if not nondet and (seen & m) != g.false:
-                nondet = True
-            seen = seen | m
-    return (ba.n, int(nondet), sum(len(out) for out in ba.succ))
+    return (ba.n, int(not deterministic(ba, g)), sum(len(out) for out in ba.succ))
 
 
 def _translate_ba(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any]) -> Ba:
     """Stages 1-4: NNF, tableau TGBA, degeneralization, simulation-based reduction."""
+    return _translate_ba_classified(f, index, g, limits)[0]
+
+
+def _translate_ba_classified(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any]
+                             ) -> tuple[Ba, bool]:
+    """:func:`_translate_ba`, and whether ``f`` is a syntactic obligation."""
     pool = Pool(len(index), g)
-    tgba = build_tgba(pool, pool.from_formula(f, index), **limits)
+    root = pool.from_formula(f, index)
+    tgba = build_tgba(pool, root, **limits)
     if tgba is None:
-        return Ba(1, 0, (False,), ({},))
-    best: Ba | None = None
-    tried: list[Ba] = []
-    for reverse in (False, True):
-        degen = degeneralize(tgba, reverse=reverse, enter_top=True)
-        if degen in tried:
-            continue
-        tried.append(degen)
-        candidate = reduce_ba(degen, g)
-        if best is None or _size(candidate, g) < _size(best, g):
-            best = candidate
-    assert best is not None
+        return Ba(1, 0, (False,), ({},)), True
+    return _reduced(tgba, g), pool.is_obligation(root)
+
+
+def _reduced(tgba: Tgba, g: GuardAlgebra) -> Ba:
+    """Stages 3-4: degeneralization (one or two orders of the acceptance sets), reduction."""
+    analysed = analyse(tgba)
+    first = degeneralize(tgba, enter_top=True, analysed=analysed)
+    best = reduce_ba(first, g)
+    # the reverse order of the acceptance sets saves a few states on some small automata; on large ones
+    # (where it would double the cost) it is not tried
+    if order_matters(analysed[1]) and best.n <= SECOND_ORDER_LIMIT:
+        degen = degeneralize(tgba, reverse=True, enter_top=True, analysed=analysed)
+        if degen != first:
+            candidate = reduce_ba(degen, g)
+            if _size(candidate, g) < _size(best, g):
+                best = candidate
     return best
+
+
+def _try_weak(f: Formula, ba: Ba, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any], *,
+              obligation: bool) -> Ba:
+    """The minimal weak deterministic automaton of ``f`` when it exists and is not larger than ``ba``.
+
+    The candidate (subset construction) is built and minimized first; only when it is small enough is its
+    language checked, against an automaton of ``!f`` — and not even then for a syntactic obligation, where
+    the construction is exact (Dax, Eisinger & Klaedtke 2007; Spot skips the check in the same case).
+    """
+    cand = wdba_candidate(ba, g, len(index), limit=WDBA_LIMIT)
+    if cand is None:
+        return ba
+    weak = reduce_ba(minimize_wdba(cand, g), g)
+    if weak.n > ba.n:
+        return ba
+    if not obligation:
+        try:
+            neg = _translate_ba(Not(f), index, g, limits)
+        except AutomatonTooLarge:
+            return ba
+        if not wdba_equivalent(ba, neg, cand, g):
+            return ba
+    return weak
 
 
 def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_edges: int = DEFAULT_MAX_EDGES,
@@ -119,20 +155,72 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
     index = {ap: j for j, ap in enumerate(aps)}
     g = algebra(bdd)
     limits = {"max_states": max_states, "max_edges": max_edges}
-    ba = _translate_ba(f, index, g, limits)
-    if _size(ba, g)[1] and ba.n > 1:  # nondeterministic: try a weak deterministic automaton
-        try:
-            neg: Ba | None = _translate_ba(Not(f), index, g, limits)
-        except AutomatonTooLarge:
-            neg = None
-        weak = None if neg is None else try_wdba(ba, neg, g, len(aps))
-        if weak is not None:
-            weak = reduce_ba(minimize_wdba(weak, g), g)
-            if weak.n <= ba.n:
-                ba = weak
+    with no_cycle_gc():  # BDD work: see ltlrl.automata._bdd (a CUDD reference-count race otherwise)
+        return _translate(f, aps, index, g, limits)
+
+
+def _conjuncts(f: Formula) -> list[Formula]:
+    """The operands of a top-level conjunction, left to right (iterative)."""
+    out: list[Formula] = []
+    stack = [f]
+    while stack:
+        h = stack.pop()
+        if isinstance(h, And):
+            stack.extend((h.right, h.left))
+        else:
+            out.append(h)
+    return out
+
+
+def _drop_valid_conjuncts(f: Formula, index: dict[str, int], g: GuardAlgebra) -> Formula:
+    """``f`` without the top-level temporal conjuncts that are valid (their negation has an empty automaton).
+
+    Spot's simplifier finds these by language containment (``sb-13``: ``X p0 U p1 | !X(p0 U (p0 & p1))`` is
+    valid); each check is the translation of one small negated conjunct, given up past
+    :data:`VALIDITY_CHECK_STATES` states.
+    """
+    parts = _conjuncts(f)
+    if len(parts) < 2:
+        return f
+    kept = []
+    limits = {"max_states": VALIDITY_CHECK_STATES, "max_edges": 50 * VALIDITY_CHECK_STATES}
+    for c in parts:
+        inner = c
+        while isinstance(inner, Finally | Globally):  # F x, G x, G F x, ...: valid iff x is
+            inner = inner.arg
+        if is_propositional(inner):
+            if inner is not c and g.is_true(g.from_formula(inner, index)):
+                continue
+        else:
+            try:
+                if not any(_translate_ba(Not(c), index, g, limits).acc):
+                    continue  # valid: the conjunct constrains nothing
+            except AutomatonTooLarge:
+                pass
+        kept.append(c)
+    if len(kept) == len(parts):
+        return f
+    out: Formula = TRUE if not kept else kept[0]
+    for c in kept[1:]:
+        out = And(out, c)
+    return out
+
+
+def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: GuardAlgebra,
+               limits: dict[str, Any]) -> BuchiAutomaton:
+    name_formula = f
+    f = _drop_valid_conjuncts(f, index, g)
+    ba, obligation = _translate_ba_classified(f, index, g, limits)
+    # try a (smaller) weak deterministic automaton: always for a nondeterministic result, and for a
+    # deterministic syntactic obligation small enough for the subset construction (which is then the
+    # automaton itself, made weak and minimized)
+    if ba.n > 1 and (_size(ba, g)[1] or (obligation and ba.n <= WDBA_LIMIT)):
+        ba = _try_weak(f, ba, index, g, limits, obligation=obligation)
+    if ba.n > 1 and ba.n <= PREORDER_LIMIT and _size(ba, g)[1]:  # the result only (not !f's automaton)
+        ba = reduce_ba(ba, g, backward=True)
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:
-        name = str(f)
+        name = str(name_formula)
     except Exception:  # pragma: no cover - printer missing
         name = ""
     return BuchiAutomaton.from_guard_bdds(aps, ba.n, ba.initial, (q for q in range(ba.n) if ba.acc[q]), pairs,

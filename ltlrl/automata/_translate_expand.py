@@ -37,6 +37,8 @@ __all__ = ["DEFAULT_MAX_STATES", "Pool", "Tgba", "build_tgba"]
 DEFAULT_MAX_STATES = 5000
 #: ... and on its edges (the work of the expansion grows with them).
 DEFAULT_MAX_EDGES = 200_000
+#: Partial products of expansions remembered per sorted prefix of a state's obligations (at most this many).
+PREFIX_MEMO_LIMIT = 20_000
 #: Syntactic implication checks give up (answer "not proved") past this nesting depth.
 IMPLIES_DEPTH = 64
 
@@ -71,6 +73,7 @@ class Pool:
         self._imp: dict[tuple[int, int], bool] = {}
         self._exp: dict[int, list[Term]] = {}
         self._weak: dict[tuple[frozenset[int], frozenset[int]], bool] = {}
+        self._order: dict[tuple[frozenset[int], frozenset[int]], tuple[int, int, list[int]]] = {}
         self.true = -1
         self.true = self._node(TT, None, -1, 1)
         self.false = self._node(FF, None, -1, 1)
@@ -370,6 +373,30 @@ class Pool:
             return self.release(b, self.or_(a, b)) if negate else self.until(b, self.and_(a, b))
         raise TypeError(f"not an LTL formula node: {g!r}")  # pragma: no cover - _children rejected it
 
+    # -- syntactic classes ------------------------------------------------------------------------------
+    def is_obligation(self, f: int) -> bool:
+        """Whether ``f`` is a syntactic obligation (Černá & Pelánek 2003): built with ``&``, ``|``, ``X`` from
+        syntactic safety formulas (literals, ``&``, ``|``, ``X``, ``R``) and syntactic guarantee formulas
+        (literals, ``&``, ``|``, ``X``, ``U``). Such a formula's language is recognized by a weak
+        deterministic automaton, and the subset construction of any automaton of it gives one."""
+        memo: dict[int, tuple[bool, bool, bool]] = {}
+        return bool(self._bottom_up(f, memo, self._kids, lambda x: self._classes(x, memo))[2])
+
+    def _classes(self, x: int, memo: dict[int, tuple[bool, bool, bool]]) -> tuple[bool, bool, bool]:
+        """(safety, guarantee, obligation) of node ``x`` from its operands' classes."""
+        k = self.kind[x]
+        if k in (TT, FF, LIT):
+            return (True, True, True)
+        kids = [memo[c] for c in self._kids(x)]
+        safe = all(c[0] for c in kids)
+        guar = all(c[1] for c in kids)
+        if k == U:
+            safe = False  # a U b is a safety formula only in cases left out here
+        elif k == R:
+            guar = False
+        obl = safe or guar or (k in (AND, OR, X) and all(c[2] for c in kids))
+        return (safe, guar, obl)
+
     # -- syntactic implication ------------------------------------------------------------------------
     def implies(self, f: int, g: int, depth: int = 0) -> bool:
         """A sound (incomplete) check that ``f`` implies ``g`` (gives up past :data:`IMPLIES_DEPTH`)."""
@@ -518,8 +545,12 @@ class Pool:
             merged[(n, p)] = m if got is None else got | m
         if len(merged) <= 1:
             return [(m, n, p) for (n, p), m in merged.items()]
-        items = sorted(merged.items(),
-                       key=lambda item: (len(item[0][0]), len(item[0][1]), sorted(item[0][0])))
+        order = self._order
+        for key in merged:
+            if key not in order:
+                n, p = key
+                order[key] = (len(n), len(p), sorted(n))
+        items = sorted(merged.items(), key=lambda item: order[item[0]])
         out: list[Term] = []
         seen = empty
         for (n, p), m in items:
@@ -601,6 +632,7 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
     start = canon(pool.conjuncts(root))
     if start is None:
         return None
+    prefix_memo: dict[tuple[int, ...], list[Term]] = {}
     index: dict[frozenset[int], int] = {start: 0}
     states: list[frozenset[int]] = [start]
     ev_index: dict[int, int] = {}
@@ -610,11 +642,19 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
     while i < len(states):
         state = states[i]
         i += 1
-        terms: list[Term] = [(pool.full, frozenset(), frozenset())]
-        for f in sorted(state):
-            terms = pool.product(terms, pool.expand(f))
+        # the product of the expansions of the obligations, in sorted order; states share sorted prefixes
+        # (all the subsets of F p1 & ... & F pn do), so partial products are remembered per prefix
+        order = sorted(state)
+        k = len(order)
+        while k > 0 and tuple(order[:k]) not in prefix_memo:
+            k -= 1
+        terms = prefix_memo[tuple(order[:k])] if k else [(pool.full, frozenset(), frozenset())]
+        for j in range(k, len(order)):
+            terms = pool.product(terms, pool.expand(order[j]))
             if len(terms) > max_edges:
                 _too_large(max_states, max_edges, len(states), n_edges + len(terms))
+            if j + 1 < len(order) and len(prefix_memo) < PREFIX_MEMO_LIMIT:
+                prefix_memo[tuple(order[:j + 1])] = terms
         canon_terms: list[Term] = []
         for m, n, p in terms:
             c = canon(n)
@@ -630,10 +670,10 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
                     _too_large(max_states, max_edges, len(states), n_edges + len(out))
             bits = 0
             for e in p:
-                j = ev_index.get(e)
-                if j is None:
-                    j = ev_index[e] = len(ev_index)
-                bits |= 1 << j
+                slot = ev_index.get(e)
+                if slot is None:
+                    slot = ev_index[e] = len(ev_index)
+                bits |= 1 << slot
             out.append((m, dst, bits))
         n_edges += len(out)
         if n_edges > max_edges:

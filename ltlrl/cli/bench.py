@@ -8,7 +8,7 @@ import json
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
@@ -189,12 +189,15 @@ def find_root(explicit: Path | None) -> Path:
 class ProgressBar:
     """A small one-line progress bar on a terminal stream (silent when the stream is not a TTY)."""
 
-    def __init__(self, total: int, stream: TextIO = sys.stderr, width: int = 28) -> None:
+    def __init__(self, total: int, stream: TextIO | None = None, width: int = 28) -> None:
         self.total = max(total, 1)
-        self.stream = stream
+        self.stream = stream if stream is not None else sys.stderr  # today's stderr, not import time's
         self.width = width
         self.t0 = time.perf_counter()
-        self.active = bool(getattr(stream, "isatty", lambda: False)())
+        try:
+            self.active = bool(getattr(self.stream, "isatty", lambda: False)())
+        except (ValueError, OSError):  # a closed or broken stream: no bar
+            self.active = False
 
     def update(self, done: int, text: str = "") -> None:
         """Redraw with ``done`` runs finished."""
@@ -279,7 +282,93 @@ def check_executor_arguments(args: argparse.Namespace) -> None:
         import_ray()
 
 
+@contextlib.contextmanager
+def report_of_read_files(out: Path, *, active: bool = True) -> Iterator[None]:
+    """``--report-only`` renders files read back from ``out``: a value of the wrong shape in them (an
+    edited meta.json or results.jsonl) is bad input (exit 2), not an internal error."""
+    try:
+        yield
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError) as exc:
+        if not active or isinstance(exc, LtlrlError):
+            raise
+        raise LtlrlError(f"--report-only: the results in {out} do not have the shape ltlrl writes "
+                         f"({exc} [{type(exc).__name__}]); were meta.json or results.jsonl edited? (if not, "
+                         "please report this)") from None
+
+
+def read_own_json(path: Path, kind: type) -> Any:
+    """A JSON file ltlrl wrote (meta.json, components.json), read strictly and checked to be ``kind``."""
+    from ltlrl._io import read_json
+
+    def error(message: str, line: int | None = None, column: int | None = None) -> LtlrlError:
+        return LtlrlError(f"--report-only: {path}{'' if line is None else f':{line}:{column}'}: {message}")
+
+    obj = read_json(path, what=f"the {path.name} written by ltlrl", max_bytes=256 * 2**20, error=error)
+    if not isinstance(obj, kind):
+        raise error(f"expected a JSON {'object' if kind is dict else 'array'}, got {type(obj).__name__}")
+    if isinstance(obj, list) and not all(isinstance(x, dict) for x in obj):
+        raise error("expected a JSON array of objects")
+    return obj
+
+
+@contextlib.contextmanager
+def exclusive_writer(folder: Path) -> Iterator[None]:
+    """One ``ltlrl bench``/``sweep`` at a time writes into ``folder``: a lock file next to it
+    (``.NAME.ltlrl-lock``, created exclusively, holding the process id; a stale one, whose process is gone,
+    is taken over). Two sweeps into one ``--out`` interleaved their rows and both exited 0."""
+    from ltlrl._io import _pid_alive, ensure_dir, output_errors
+
+    folder = folder.absolute()
+    ensure_dir(folder.parent)
+    lock = folder.parent / f".{folder.name}.ltlrl-lock"
+    for _ in range(3):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and _pid_alive(pid) and pid != os.getpid():
+                raise LtlrlError(f"--out {folder}: another ltlrl process (pid {pid}) is writing into it; "
+                                 "wait for it to finish, or pick another --out") from None
+            with contextlib.suppress(OSError):
+                os.unlink(lock)  # stale: its process is gone
+            continue
+        try:
+            with output_errors(lock), os.fdopen(fd, "w") as fh:
+                fh.write(f"{os.getpid()}\n")
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(lock)
+            raise
+        break
+    else:  # pragma: no cover - three processes racing for a stale lock
+        raise LtlrlError(f"--out {folder}: cannot take the lock {lock}")
+    existed = folder.exists()
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        with contextlib.suppress(OSError):  # a folder this run created and left empty (a full disk)
+            if not existed and folder.is_dir() and not any(folder.iterdir()):
+                folder.rmdir()
+
+
 def execute(
+    args: argparse.Namespace,
+    specs: Sequence[RunSpec],
+    results: Path,
+    describe: Callable[[Row], str],
+    on_ready: Callable[[dict[str, Any]], None] | None = None,
+) -> tuple[list[Row] | None, dict[str, Any]]:
+    """Run ``specs`` into ``results`` (one writer at a time: :func:`exclusive_writer`)."""
+    with exclusive_writer(results.parent):
+        return _execute(args, specs, results, describe, on_ready)
+
+
+def _execute(
     args: argparse.Namespace,
     specs: Sequence[RunSpec],
     results: Path,
@@ -324,8 +413,11 @@ def execute(
     except KeyboardInterrupt:
         bar.close()
         kept = len(read_rows(results, partial_last_line=True)) if results.exists() else 0
-        print(f"interrupted: {kept} of {len(specs)} runs finished and are kept in {results}; "
-              "run the same command with --resume to do the rest", file=sys.stderr)
+        from ltlrl import _interrupts
+
+        cmd = getattr(args, "command", None) or "bench"
+        print(f"ltlrl {cmd}: {_interrupts.what()}: {kept} of {len(specs)} runs finished and are kept in "
+              f"{results}; run the same command with --resume to do the rest", file=sys.stderr)
         return None, info
     bar.close()
     return rows, info
@@ -378,12 +470,8 @@ def run(args: argparse.Namespace) -> int:
             )
         try:
             rows = read_rows(results)
-            meta = json.loads((out / "meta.json").read_text()) if (out / "meta.json").exists() else {}
-            comps = (
-                json.loads((out / "components.json").read_text())
-                if (out / "components.json").exists()
-                else []
-            )
+            meta = read_own_json(out / "meta.json", dict) if (out / "meta.json").exists() else {}
+            comps = read_own_json(out / "components.json", list) if (out / "components.json").exists() else []
         except (json.JSONDecodeError, OSError) as exc:
             raise LtlrlError(f"--report-only: cannot read the results in {out}: {exc}") from None
     else:
@@ -451,17 +539,22 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_json(out / "meta.json", meta)
         atomic_write_json(out / "components.json", comps)
 
-    figures = make_figures(rows, img_dir)
-    previous = doc.read_text() if doc.exists() else ""
-    text = render_report(
-        rows,
-        meta=meta,
-        doc_path=doc,
-        img_dir=img_dir,
-        components=comps,
-        reading=extract_reading(previous),
-        figures=figures,
-    )
+    with report_of_read_files(out, active=args.report_only):
+        figures = make_figures(rows, img_dir)
+        try:
+            previous = doc.read_text(encoding="utf-8") if doc.exists() else ""
+        except UnicodeDecodeError:
+            raise LtlrlError(f"--doc {doc}: the existing file is not UTF-8 text (its 'Reading' section is "
+                             "kept when the report is rewritten)") from None
+        text = render_report(
+            rows,
+            meta=meta,
+            doc_path=doc,
+            img_dir=img_dir,
+            components=comps,
+            reading=extract_reading(previous),
+            figures=figures,
+        )
     doc.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(doc, text)
     return print_summary(rows, results, doc, len(figures), img_dir)

@@ -20,7 +20,9 @@ as in Storm and PRISM, graph analysis decides the qualitative part and a sparse 
 
 In both cases the nodes that cannot reach an accepting BSCC have probability 0, those that cannot reach a
 node of probability 0 have probability 1 (graph analysis: "almost surely" needs no arithmetic), and the
-others solve ``(I - A) x = b`` (scipy's sparse LU, residual checked against :data:`TOLERANCE`); chains
+others solve ``(I - A) x = b`` (scipy's sparse LU; above :data:`LU_MAX_UNKNOWNS` unknowns BiCGSTAB with
+an incomplete-LU preconditioner, the LU again if it stalls; the residual checked against
+:data:`TOLERANCE`); chains
 with at most :data:`EXACT_MAX_UNKNOWNS` unknowns are also solved in exact rationals (:mod:`fractions`).
 A run that stops (a defect of the policy) fails. docs/verification.md has the worked example.
 
@@ -41,7 +43,7 @@ from fractions import Fraction
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import LinearOperator, bicgstab, spilu, spsolve
 
 from ltlrl.automata import BuchiAutomaton
 from ltlrl.automata.ldba import MAX_LDBA_STATES, _breakpoint_ldba, accepting_part, to_semi_deterministic
@@ -50,6 +52,7 @@ from ltlrl.verify.induced import InducedSystem
 
 __all__ = [
     "EXACT_MAX_UNKNOWNS",
+    "LU_MAX_UNKNOWNS",
     "MAX_PRODUCT_NODES",
     "ROUTES",
     "TOLERANCE",
@@ -63,6 +66,9 @@ __all__ = [
 #: Largest accepted residual ``max |(I - A) x - b|`` of the float solve (else iterative refinement, then
 #: an :class:`~ltlrl.errors.InconsistencyError`).
 TOLERANCE = 1e-9
+
+#: Systems with more unknowns are solved by ILU-preconditioned BiCGSTAB first (sparse LU below).
+LU_MAX_UNKNOWNS = 200_000
 
 #: Systems with at most this many unknowns are also solved in exact rationals.
 EXACT_MAX_UNKNOWNS = 150
@@ -110,6 +116,18 @@ class Chain:
 
 def chain_of(system: InducedSystem) -> Chain:
     """The arrays of ``system`` (any system: slip 0 gives a chain of probability-1 edges)."""
+    edges = getattr(system, "edges", None)
+    if edges is not None:  # the explorer's own CSR arrays: the same edges in the same order
+        e_ptr, e_dst, e_bits, e_prob = edges
+        m = len(e_dst)
+        ptr = np.append(e_ptr, m + 1).astype(np.int64)
+        return Chain(
+            ptr,
+            np.append(e_dst, 0).astype(np.int64),
+            np.append(e_bits, system.init_label).astype(np.int64),
+            np.append(e_prob, 1.0).astype(np.float64),
+            tuple(system.world.aps),
+        )
     succ = system.succ
     deg = np.fromiter((len(s) for s in succ), dtype=np.int64, count=len(succ))
     m = int(deg.sum())
@@ -159,6 +177,28 @@ class Solved:
     _product: _Product | None = field(default=None, repr=False)
     _accepting_bscc: np.ndarray | None = field(default=None, repr=False)
     _zero: np.ndarray | None = field(default=None, repr=False)
+    _one: np.ndarray | None = field(default=None, repr=False)
+
+    def chain_classes(self, n: int) -> np.ndarray:
+        """Per induced state (``0 .. n-1``): 1 when every product node over it has probability 1, 0 when
+        every one has probability 0, -1 otherwise or when none is reachable (the picture's colours)."""
+        out = np.full(n, -1, dtype=np.int64)
+        prod = self._product
+        if prod is None or self._zero is None or self._one is None:
+            return out
+        real = prod.xs < n
+        xs = prod.xs[real]
+        zero = self._zero[: len(prod.xs)][real]
+        one = self._one[: len(prod.xs)][real]
+        seen = np.zeros(n, dtype=bool)
+        all_zero = np.ones(n, dtype=bool)
+        all_one = np.ones(n, dtype=bool)
+        seen[xs] = True
+        np.logical_and.at(all_zero, xs, zero)
+        np.logical_and.at(all_one, xs, one)
+        out[seen & all_one] = 1
+        out[seen & all_zero] = 0
+        return out
 
 
 def _letter_classes(chain: Chain, aut: BuchiAutomaton) -> tuple[np.ndarray, list[int]]:
@@ -240,7 +280,9 @@ def _explore(
 
 def _bottom(matrix: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
     """Component id per node and, per component, whether it is bottom (no edge leaves it)."""
-    n_comp, comp = csgraph.connected_components(matrix, directed=True, connection="strong")
+    canon = matrix.copy()
+    canon.sum_duplicates()  # csgraph may loop forever on a row with a repeated column
+    n_comp, comp = csgraph.connected_components(canon, directed=True, connection="strong")
     coo = matrix.tocoo()
     leaves = comp[coo.row] != comp[coo.col]
     bottom = np.ones(n_comp, dtype=bool)
@@ -311,29 +353,23 @@ def _exact(matrix: sp.csr_matrix, maybe: np.ndarray, one: np.ndarray, start: int
 
 def _reach(
     prod: _Product, target: np.ndarray, start: int, *, exact_max: int
-) -> tuple[float, Fraction | None, str, float, int, np.ndarray]:
+) -> tuple[float, Fraction | None, str, float, int, np.ndarray, np.ndarray]:
     """P(reach ``target``) from ``start``: Prob0/Prob1 by graph analysis, then a sparse solve."""
     mt = prod.matrix.T.tocsr()
     can = _backward(mt, target)
     zero = ~can
     one = ~_backward(mt, zero)
     if zero[start]:
-        return 0.0, Fraction(0), "zero", 0.0, 0, zero
+        return 0.0, Fraction(0), "zero", 0.0, 0, zero, one
     if one[start]:
-        return 1.0, Fraction(1), "one", 0.0, 0, zero
+        return 1.0, Fraction(1), "one", 0.0, 0, zero, one
     maybe = ~(zero | one)
     idx = np.flatnonzero(maybe)
     sub = prod.matrix[idx]
     a = sub[:, idx]
     b = np.asarray(sub[:, np.flatnonzero(one)].sum(axis=1)).ravel()
     lhs = (sp.identity(len(idx), format="csc") - a).tocsc()
-    x = np.atleast_1d(spsolve(lhs, b))
-    res = float(np.max(np.abs(lhs @ x - b))) if len(idx) else 0.0
-    for _ in range(3):  # iterative refinement
-        if res <= TOLERANCE * 1e-3:
-            break
-        x = x + np.atleast_1d(spsolve(lhs, b - lhs @ x))
-        res = float(np.max(np.abs(lhs @ x - b)))
+    x, res = _solve(lhs, b)
     if not res <= TOLERANCE:
         raise InconsistencyError(
             f"the linear system of the probability ({len(idx)} unknowns) was solved "
@@ -349,7 +385,36 @@ def _reach(
                 f"the probability solved in floats ({value!r}) and in exact rationals "
                 f"({exact}) differ by more than {TOLERANCE:g}"
             )
-    return value, exact, "between", res, len(idx), zero
+    return value, exact, "between", res, len(idx), zero, one
+
+
+def _lu(lhs: sp.csc_matrix, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """Sparse LU (SuperLU) with up to three steps of iterative refinement."""
+    x = np.atleast_1d(spsolve(lhs, b))
+    res = float(np.max(np.abs(lhs @ x - b))) if len(b) else 0.0
+    for _ in range(3):
+        if res <= TOLERANCE * 1e-3:
+            break
+        x = x + np.atleast_1d(spsolve(lhs, b - lhs @ x))
+        res = float(np.max(np.abs(lhs @ x - b)))
+    return x, res
+
+
+def _solve(lhs: sp.csc_matrix, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """``x`` with ``lhs x = b`` and its residual: sparse LU up to :data:`LU_MAX_UNKNOWNS` unknowns, beyond
+    (where the LU's fill-in grows faster than linear) BiCGSTAB preconditioned with an incomplete LU; the
+    LU again when that does not reach the tolerance."""
+    if len(b) > LU_MAX_UNKNOWNS:
+        try:
+            ilu = spilu(lhs, drop_tol=1e-3, fill_factor=10)
+            pre = LinearOperator(lhs.shape, matvec=ilu.solve)
+            x, _info = bicgstab(lhs, b, M=pre, rtol=1e-13, atol=TOLERANCE * 1e-4, maxiter=1000)
+            res = float(np.max(np.abs(lhs @ x - b)))
+            if res <= TOLERANCE * 1e-2:
+                return x, res
+        except (RuntimeError, MemoryError):  # a singular incomplete factor: the complete one below
+            pass
+    return _lu(lhs, b)
 
 
 def _table(
@@ -485,7 +550,7 @@ def formula_probability(
             used += ", forced"
     target = acc[comp] & bottom[comp]
     target[prod.dead] = False
-    value, exact, qual, res, unknowns, zero = _reach(prod, target, 0, exact_max=exact_max)
+    value, exact, qual, res, unknowns, zero, one = _reach(prod, target, 0, exact_max=exact_max)
     return Solved(
         value=value,
         exact=exact,
@@ -499,6 +564,7 @@ def formula_probability(
         _product=prod,
         _accepting_bscc=target,
         _zero=zero,
+        _one=one,
     )
 
 

@@ -191,6 +191,12 @@ def test_certified_run_step_by_step(browser: Any, pages: dict[str, Path], tmp_pa
     stopped = _step(browser)
     time.sleep(1.2)
     assert _step(browser) == stopped
+    body.send_keys(" ")  # space plays and pauses too
+    assert body.get_attribute("data-playing") == "true"
+    body.send_keys(" ")
+    assert body.get_attribute("data-playing") == "false"
+    body.send_keys("\ue011")  # Home
+    assert _step(browser) == 0
 
 
 def test_counterexample_shows_the_failing_step(browser: Any, pages: dict[str, Path], tmp_path: Path) -> None:
@@ -234,7 +240,7 @@ def test_formula_page_steps_through_both_words(browser: Any, pages: dict[str, Pa
     buttons[1].click()
     assert _text(browser, "verdict").startswith("✗ rejected") and _step(browser) == 0
     assert buttons[1].get_attribute("aria-pressed") == "true"
-    assert _text(browser, "no-invariants").startswith("none")
+    assert not browser.find_element("id", "invariants").is_displayed()  # a formula has no invariants
     # the automaton enlarged over the whole window: the keys still step the run, the pane says where
     buttons[0].click()
     pane = browser.find_element("id", "aut-pane")

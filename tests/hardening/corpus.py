@@ -52,6 +52,7 @@ class Case:
     absent: tuple[str, ...] = ()  # names under env.tmp (or env.ro/env.full) that must not exist after
     needs: str = ""  # "ro" or "full": the case needs that file system
     group: str = ""  # the class of issue 13 the case belongs to (set from the corpus's headings)
+    slow: bool = False  # seconds, not milliseconds (marked slow in the tests)
 
 
 def scenario(**changes: str) -> str:
@@ -139,6 +140,17 @@ def _sparse(name: str, size: int) -> Callable[[Env], None]:
     return make
 
 
+def _big_policy(name: str, size: int) -> Callable[[Env], None]:
+    """A policy file of about ``size`` bytes of decisions whose last bracket is missing."""
+
+    def make(e: Env) -> None:
+        head = json.dumps({k: v for k, v in TINY_POLICY.items() if k != "decisions"})[:-1]
+        one = json.dumps(TINY_POLICY["decisions"][0])
+        (e / name).write_text(head + ', "decisions": [' + ", ".join([one] * (size // (len(one) + 2))) + "}")
+
+    return make
+
+
 def _fifo(name: str) -> Callable[[Env], None]:
     return lambda e: os.mkfifo(e / name)
 
@@ -159,6 +171,9 @@ def _balanced(depth: int) -> str:
 
 
 DEEP_X = "X " * 5000 + "goal"
+_BIG_CROSS = "\n".join(f"{k} = {list(range(1, 11))}" for k in ("max_steps", "batch_size", "replay_size",
+                                                              "q_init", "patience", "episode_length",
+                                                              "check_every"))
 DEEP_NOT = "! " * 5000 + "goal"
 U_CHAIN = " U ".join(["goal"] * 5001)
 AND_CHAIN = " & ".join(["goal"] * 5001)
@@ -650,6 +665,43 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         absent=("b/r.md",),
     ),
     Case(
+        "bench-report-only-meta-nested",
+        lambda e: ["bench", "--report-only", "--out", str(e / "b"), "--doc", str(e / "b" / "r.md")],
+        files={"b/results.jsonl": '{"scenario": "x"}\n', "b/meta.json": "[" * 100_000 + "]" * 100_000},
+        needles=("meta.json", "nested too deeply"),
+        absent=("b/r.md",),
+    ),
+    Case(
+        "bench-report-only-components-not-a-list",
+        lambda e: ["bench", "--report-only", "--out", str(e / "b"), "--doc", str(e / "b" / "r.md")],
+        files={"b/results.jsonl": '{"scenario": "x"}\n', "b/meta.json": "{}", "b/components.json": "[1]"},
+        needles=("components.json", "expected a JSON array of objects"),
+        absent=("b/r.md",),
+    ),
+    Case(
+        "bench-report-only-rows-not-utf8",
+        lambda e: ["bench", "--report-only", "--out", str(e / "b"), "--doc", str(e / "b" / "r.md")],
+        files={"b/results.jsonl": b'{"scenario": "x"}\n\xff\n'},
+        needles=("results.jsonl", "not UTF-8 text (byte 0xff"),
+        absent=("b/r.md",),
+    ),
+    Case(
+        "sweep-report-only-meta-list",
+        lambda e: ["sweep", str(EXAMPLES / "sweeps" / "gamma_options.toml"), "--report-only", "--out",
+                   str(e / "s")],
+        files={"s/results.jsonl": '{"scenario": "x"}\n', "s/meta.json": "[1, 2]"},
+        needles=("meta.json", "expected a JSON object, got list"),
+        absent=("s/report.md",),
+    ),
+    Case(
+        "sweep-report-only-meta-wrong-shape",
+        lambda e: ["sweep", str(EXAMPLES / "sweeps" / "gamma_options.toml"), "--report-only", "--out",
+                   str(e / "s")],
+        files={"s/results.jsonl": '{"scenario": "x"}\n', "s/meta.json": '{"cross": 5, "machine": 1}'},
+        needles=("do not have the shape ltlrl writes", "edited?"),
+        absent=("s/report.md",),
+    ),
+    Case(
         "bench-report-only-missing",
         lambda e: ["bench", "--report-only", "--out", str(e / "b")],
         needles=("results.jsonl does not exist",),
@@ -685,6 +737,34 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         files={"s.toml": "a = " + "[" * 3000 + "]" * 3000 + "\n"},
         needles=("s.toml:1:", "nested 33 deep"),
         absent=("o",),
+    ),
+    Case(
+        "sweep-seeds-1e11",
+        lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o"), "--dry-run"],
+        files={"s.toml": f'scenarios = ["{SC3}"]\nseeds = 100000000000\n'},
+        needles=("s.toml:2:9", "a sweep has at most 100000 runs"),
+        absent=("o",),
+    ),
+    Case(
+        "sweep-seed-beyond-64-bits",
+        lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o"), "--dry-run"],
+        files={"s.toml": f'scenarios = ["{SC3}"]\nseeds = [{2**64}]\n'},
+        needles=("below 2**64",),
+        absent=("o",),
+    ),
+    Case(
+        "sweep-cross-10-million-settings",
+        lambda e: ["sweep", str(e / "s.toml"), "--out", str(e / "o"), "--dry-run"],
+        files={"s.toml": f'scenarios = ["{SC3}"]\nseeds = 1\n[cross]\n{_BIG_CROSS}\n'},
+        needles=("10,000,000 runs", "more than 100000"),
+        absent=("o",),
+    ),
+    Case(
+        "sweep-out-full-disk",
+        outp(["sweep", str(EXAMPLES / "sweeps" / "gamma_options.toml"), "--out", "{full}/sw", "--jobs", "1"]),
+        needs="full",
+        needles=("no space left on the device",),
+        absent=("{full}/sw", "{full}/.sw.ltlrl-lock"),
     ),
     Case(
         "sweep-file-is-dir",
@@ -912,7 +992,14 @@ _CASES: list[Case | str] = [  # a string starts a group: the class of issue 13 i
         "verify-policy-too-large",
         verify_policy("p.json"),
         setup=_sparse("p.json", 300 * 2**20),
-        needles=("p.json", "may have at most 256 MiB"),
+        needles=("p.json", "may have at most 32 MiB"),
+    ),
+    Case(
+        "verify-policy-31mib-broken-at-the-end",  # the costliest refusal: all of it is parsed first
+        verify_policy("p.json"),
+        setup=_big_policy("p.json", 31 * 2**20),
+        needles=("p.json:1:", "not valid JSON"),
+        slow=True,
     ),
     Case(
         "verify-policy-utf16",
