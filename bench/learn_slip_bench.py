@@ -64,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="skip the 12x12 grids")
     ap.add_argument("--verify-timeout", type=float, default=60.0)
+    ap.add_argument("--only", default=None, metavar="TEXT", help="only the cases whose path contains TEXT")
     args = ap.parse_args(argv)
 
     from ltlrl.learning import learn
@@ -76,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
           "CPU s | env steps |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for path, slip in (QUICK if args.quick else CASES):
+        if args.only is not None and args.only not in path:
+            continue
         sc = _scenario(path, slip)
         pmax = plan_max_probability(sc).probability
         for seed in range(args.seeds):

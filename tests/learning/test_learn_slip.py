@@ -89,13 +89,10 @@ def test_learns_within_two_points_of_pmax_and_the_check_holds(text: str) -> None
         assert res.probability is not None and res.probability >= pmax - 0.02, (seed, res.probability, pmax)
         assert res.probability <= pmax + 1e-9
         assert res.certified
-        # the contract: the check passed at P, so the verifier certifies the written policy at P (two
-        # robots: the verifier's probability step does not finish on this chain today, for the planner's
-        # policy too — reported; Storm below is the check there)
-        if len(sc.agents) == 1:
-            cert = verify_policy(sc, res.policy, min_probability=max(0.0, res.probability - 1e-9))
-            assert cert.verdict == "certified", cert.reason
-            assert abs(cert.probability["both"] - res.probability) < 1e-9
+        # the contract: the check passed at P, so the verifier certifies the written policy at P
+        cert = verify_policy(sc, res.policy, min_probability=max(0.0, res.probability - 1e-9))
+        assert cert.verdict == "certified", cert.reason
+        assert abs(cert.probability["both"] - res.probability) < 1e-9
         # and the learner's number is the induced chain's, by a third opinion (Storm)
         assert abs(_storm(sc, res.policy) - res.probability) < 1e-6
 
