@@ -46,12 +46,12 @@ def to_policy(scenario: Any, greedy: dict[str, str | None]) -> Any:
     """The ltlrl :class:`~ltlrl.policy.Policy` of LCRL's greedy table (module docstring)."""
     from ltlrl.automata import to_semi_deterministic, translate
     from ltlrl.envs import GridWorld
-    from ltlrl.learning._slip import _complete, objective_formula
+    from ltlrl.learning._slip import objective_formula
     from ltlrl.policy import Policy
 
     world = GridWorld.from_scenario(scenario, use_options=False)
-    aut, sink = _complete(to_semi_deterministic(translate(objective_formula(scenario.formula,
-                                                                              scenario.forbidden))))
+    ldba = to_semi_deterministic(translate(objective_formula(scenario.formula, scenario.forbidden)))
+    aut, sink = ldba.with_rejecting_sink()
     decisions = {}
     for c in range(world.n_cells):
         r, col = world.cells[c]

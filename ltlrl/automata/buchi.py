@@ -435,6 +435,31 @@ class BuchiAutomaton:
                 return False
         return True
 
+    def with_rejecting_sink(self) -> tuple[BuchiAutomaton, int | None]:
+        """The automaton made complete by a rejecting sink for the letters without a successor, and the
+        sink's index (``(self, None)`` when it is complete already). A policy's memory needs a successor
+        for every letter the world can produce; the sink records "the task can no longer hold".
+
+        >>> from ltlrl.ltl.formula import Atom
+        >>> aut = BuchiAutomaton(("a",), 1, 0, {0}, [(0, Atom("a"), 0)])
+        >>> full, sink = aut.with_rejecting_sink()
+        >>> (full.n_states, sink, full.is_complete(), sorted(full.accepting))
+        (2, 1, True, [0])
+        """
+        from ltlrl.ltl.formula import TRUE
+
+        if self.is_complete():
+            return self, None
+        sink = self.n_states
+        edges = list(self.edges)
+        for q in range(self.n_states):
+            if any(not s for s in self.succ_table[q]):
+                edges.append((q, self.complement_guard(q), sink))
+        edges.append((sink, TRUE, sink))
+        name = f"{self.name} + rejecting sink" if self.name else "rejecting sink added"
+        full = BuchiAutomaton(self.aps, self.n_states + 1, self.initial, self.accepting, tuple(edges), name)
+        return full, sink
+
     def live_states(self) -> frozenset[int]:
         """States from which some accepting cycle is reachable (whether or not reachable themselves)."""
         graph = self.graph()

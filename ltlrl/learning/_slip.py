@@ -61,7 +61,7 @@ from ltlrl.learning._slip_product import (
     solve_sparse,
     true_theta,
 )
-from ltlrl.ltl import TRUE, And, Atom, Formula, Globally, Not
+from ltlrl.ltl import And, Atom, Formula, Globally, Not
 
 __all__ = ["ACCEPT_DISCOUNT", "CHECK_MARGIN", "MODEL_TOL", "STABLE_TOL", "SlipOutcome", "check_passes",
            "estimate_theta", "likely_run", "make_policy", "objective_formula", "run_probability",
@@ -460,20 +460,6 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
 # the policy file
 
 
-def _complete(aut: BuchiAutomaton) -> tuple[BuchiAutomaton, int | None]:
-    """The automaton with a rejecting sink for the letters without successor (and the sink's index)."""
-    if aut.is_complete():
-        return aut, None
-    sink = aut.n_states
-    edges = list(aut.edges)
-    for q in range(aut.n_states):
-        if any(not s for s in aut.succ_table[q]):
-            edges.append((q, aut.complement_guard(q), sink))
-    edges.append((sink, TRUE, sink))
-    name = f"{aut.name} + rejecting sink" if aut.name else "rejecting sink added"
-    return BuchiAutomaton(aut.aps, aut.n_states + 1, aut.initial, aut.accepting, tuple(edges), name), sink
-
-
 def _stay_closure(world: GridWorld, seeds: np.ndarray) -> np.ndarray:
     """Joint states reachable from the joint states ``seeds`` when every robot stays (and may slip to any
     neighbour), breadth first in numpy."""
@@ -503,7 +489,7 @@ def make_policy(out: SlipOutcome, *, scenario_sha256: str, formula: str, meta: d
     n = w.n_agents
     n_q = tab.n_q
     aut = tab.automaton
-    memory_aut, sink = _complete(aut)
+    memory_aut, sink = aut.with_rejecting_sink()
     idle: tuple[None, ...] = (None,) * n
     names = tuple(w.option_names(i) for i in range(n))
     cells_of = w.cells

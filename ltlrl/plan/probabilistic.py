@@ -38,7 +38,7 @@ from ltlrl.envs.grid import ACTIONS
 from ltlrl.envs.scenario import Scenario
 from ltlrl.envs.world import GridWorld
 from ltlrl.errors import InconsistencyError, LtlrlError, ScenarioError
-from ltlrl.ltl import TRUE, And, Atom, Formula, Globally, Not
+from ltlrl.ltl import And, Atom, Formula, Globally, Not
 from ltlrl.plan._linalg import solve
 from ltlrl.plan._mdp import backward_layers, end_components, topological_blocks
 from ltlrl.plan._slip_product import DEFAULT_MAX_SLIP_STATES, SlipProduct, build_slip_product, joint_outer
@@ -777,20 +777,6 @@ def _likely_run(sol: _Solution) -> tuple[tuple[dict[str, Any], ...], tuple[dict[
 # the policy
 
 
-def _complete(aut: BuchiAutomaton) -> tuple[BuchiAutomaton, int | None]:
-    """The automaton with a rejecting sink for the letters without successor (and the sink's index)."""
-    if aut.is_complete():
-        return aut, None
-    sink = aut.n_states
-    edges = list(aut.edges)
-    for q in range(aut.n_states):
-        if any(not s for s in aut.succ_table[q]):
-            edges.append((q, aut.complement_guard(q), sink))
-    edges.append((sink, TRUE, sink))
-    name = f"{aut.name} + rejecting sink" if aut.name else "rejecting sink added"
-    return BuchiAutomaton(aut.aps, aut.n_states + 1, aut.initial, aut.accepting, tuple(edges), name), sink
-
-
 def _slot_codes(prod: SlipProduct, cells: np.ndarray, slots: np.ndarray) -> np.ndarray:
     """Joint-state codes after joint outcome ``slots[b]`` from the agents' ``cells[b]``."""
     w = prod.world
@@ -830,7 +816,7 @@ def _make_policy(result: SlipPlanResult, sol: _Solution) -> Any:
     w = prod.world
     n = w.n_agents
     n_prod, fail = prod.n_product, prod.fail
-    memory_aut, sink = _complete(prod.automaton)
+    memory_aut, sink = prod.automaton.with_rejecting_sink()
     idle: tuple[None, ...] = (None,) * n
     names = tuple(w.option_names(i) for i in range(n))
 
