@@ -23,7 +23,8 @@ Model-based reinforcement learning on the product with a limit-deterministic aut
    the same way.
 4. **Stop** once the estimate predicts the policy (``|P_model - P_true| <= MODEL_TOL``) and the exact
    probability did not change by more than ``STABLE_TOL`` since the previous round (rounds after ``1000,
-   2000, 4000, ...`` steps), or when the budget runs out. The best policy by exact probability is kept.
+   2000, 4000, ...`` steps; every 1000 steps on a small product, where a round costs less than a few
+   hundred steps), or when the budget runs out. The best policy by exact probability is kept.
 
 References
 ----------
@@ -80,6 +81,10 @@ STABLE_TOL = 1e-3
 
 #: Environment steps before the first round; the rounds then double.
 FIRST_ROUND = 1000
+
+#: Products with at most this many (node, joint action) pairs are checked every SMALL_ROUND steps.
+SMALL_PRODUCT = 20_000
+SMALL_ROUND = 1000
 
 #: Exploration rate of the behaviour policy (random primitive actions).
 EPSILON = 0.2
@@ -283,14 +288,15 @@ class SlipOutcome:
     ep_end: list[int] = field(default_factory=list)
 
 
-def estimate_theta(seen: np.ndarray, *, iterations: int = 200) -> np.ndarray:
+def estimate_theta(seen: np.ndarray, *, iterations: int = 200, init: np.ndarray | None = None) -> np.ndarray:
     """The maximum-likelihood displacement distribution of each action from censored samples (EM).
 
     ``seen[a, mask]`` counts the steps of action ``a`` whose next cell is reached by exactly the
     displacements in the bit mask ``mask`` (a wall makes several displacements look alike). Before any
     sample of an action, it moves as intended (a tiny pseudo-sample). Displacements only ever seen
     together (a robot beside the same wall) share their mass: only their sum is identifiable, and only
-    their sum matters for the cells the samples come from.
+    their sum matters for the cells the samples come from. ``init`` (the previous round's estimate) starts
+    the iteration nearer the fixed point; it must be positive where the result may be.
 
     Examples
     --------
@@ -300,17 +306,17 @@ def estimate_theta(seen: np.ndarray, *, iterations: int = 200) -> np.ndarray:
     >>> t[[0, 1, 3]].round(3).tolist(), round(float(t[2] + t[4]), 3)
     ([0.05, 0.05, 0.85], 0.05)
     """
-    masks = np.arange(1 << D)
-    member = ((masks[:, None] >> np.arange(D)[None, :]) & 1).astype(np.float64)  # [M, D]
     seen = seen.copy()
     seen[np.arange(D), 1 << np.arange(D)] += 1e-9  # an unsampled action: as intended
-    theta = np.full((D, D), 1.0 / D)
+    masks = np.flatnonzero(seen.any(axis=0))  # only the outcomes ever seen enter the likelihood
+    seen = seen[:, masks]
+    member = ((masks[:, None] >> np.arange(D)[None, :]) & 1).astype(np.float64)  # [M, D]
+    theta = np.full((D, D), 1.0 / D) if init is None else 0.9 * init + 0.1 / D  # never a zero: EM keeps zeros
     total = seen.sum(axis=1, keepdims=True)
     for _ in range(iterations):
-        w = theta[:, None, :] * member[None, :, :]  # [A, M, D]
-        z = w.sum(axis=2, keepdims=True)
-        resp = np.divide(w, z, out=np.zeros_like(w), where=z > 0)
-        new = (seen[:, :, None] * resp).sum(axis=1) / total
+        z = theta @ member.T  # [A, M]: the probability of each seen outcome
+        ratio = np.divide(seen, z, out=np.zeros_like(seen), where=z > 0)
+        new = theta * (ratio @ member) / total  # the expected share of each displacement
         if np.max(np.abs(new - theta)) < 1e-12:
             theta = new
             break
@@ -343,8 +349,12 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
             masks[c][int(c2)] = masks[c].get(int(c2), 0) | (1 << d)
     seen = np.zeros((D, 1 << D))  # seen[a, mask]: samples of action a whose outcome was one of ``mask``
 
+    last_theta: list[np.ndarray] = []
+
     def theta_hat() -> np.ndarray:
-        return estimate_theta(seen)
+        th = estimate_theta(seen, init=last_theta[-1] if last_theta else None)
+        last_theta[:] = [th]
+        return th
 
     # before the first round the robots explore at random (nothing to be greedy on yet)
     move = np.full(tab.n, int(np.argmax(_stays(n))), dtype=np.int64)
@@ -361,7 +371,11 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
         return out
     move_l = move.tolist()
     step = 0
-    next_round = FIRST_ROUND
+    # rounds double; on a small product (a round costs less than a few hundred steps) they come every
+    # SMALL_ROUND steps: the stop rule is looked at more often, never weakened
+    small = tab.n * D ** n <= SMALL_PRODUCT
+    next_round = SMALL_ROUND if small else FIRST_ROUND
+    round_step = SMALL_ROUND if small else budget
     eps_now = 1.0
     prev_p: float | None = None
     node = out.start
@@ -404,7 +418,7 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
                 if tab.accepting[node]:
                     ep_acc += 1
             if step >= next_round or step == budget:
-                next_round *= 2
+                next_round = min(2 * next_round, next_round + round_step)
                 th = theta_hat()
                 move, pick, v, iters = solve_model(tab, th, gamma_b=gamma_b, move=move, value=v)
                 move_l = move.tolist()
