@@ -44,13 +44,12 @@ def scenario_for(size: int, slip: float) -> Any:
 
 def to_policy(scenario: Any, greedy: dict[str, str | None]) -> Any:
     """The ltlrl :class:`~ltlrl.policy.Policy` of LCRL's greedy table (module docstring)."""
-    from ltlrl.automata import to_semi_deterministic, translate
     from ltlrl.envs import GridWorld
-    from ltlrl.learning._slip import objective_formula
+    from ltlrl.learning._slip import objective_automaton
     from ltlrl.policy import Policy
 
     world = GridWorld.from_scenario(scenario, use_options=False)
-    ldba = to_semi_deterministic(translate(objective_formula(scenario.formula, scenario.forbidden)))
+    ldba = objective_automaton(scenario.formula, tuple(scenario.forbidden))
     aut, sink = ldba.with_rejecting_sink()
     decisions = {}
     for c in range(world.n_cells):
@@ -90,8 +89,8 @@ def main(argv: list[str] | None = None) -> int:
 
     settings = [(0.1, "ltlrl"), (0.15, "lcrl")]  # slip 0.1; LCRL's own SlipperyGrid default and model
     print("| grid | slip (LCRL's model) | seed | Pmax | ltlrl P | ltlrl CPU s | ltlrl env steps | LCRL P | "
-          "LCRL CPU s | LCRL env steps | LCRL's own test |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "LCRL CPU s | LCRL env steps | LCRL's own test | CPU ltlrl/LCRL |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for size in args.sizes:
         for slip, model in settings:
@@ -110,17 +109,19 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append({"grid": size, "slip": slip, "p": p_ltlrl, "pl": p_lcrl, "cpu": cpu,
                              "cpul": row["cpu_s"], "steps": res.stats.env_steps, "stepsl": row["env_steps"]})
                 print(f"| {size}×{size} | {slip} ({model}) | {seed} | {pmax:.4f} | {p_ltlrl:.4f} | "
-                      f"{cpu:.2f} | {res.stats.env_steps:,} | {p_lcrl:.4f} | {row['cpu_s']:.2f} | "
-                      f"{row['env_steps']:,} | {row['success_rate']:.2f} |", flush=True)
+                      f"{cpu:.3f} | {res.stats.env_steps:,} | {p_lcrl:.4f} | {row['cpu_s']:.3f} | "
+                      f"{row['env_steps']:,} | {row['success_rate']:.2f} | {cpu / row['cpu_s']:.3f} |",
+                      flush=True)
     print()
     for size in args.sizes:
         for slip, _model in settings:
             rs = [r for r in rows if r["grid"] == size and r["slip"] == slip]
             ge = sum(r["p"] >= r["pl"] - 1e-9 for r in rs)
             ratio = statistics.median(r["cpu"] / r["cpul"] for r in rs)
+            tenth = sum(r["cpu"] <= r["cpul"] / 10 for r in rs)
             steps = statistics.median(r["steps"] for r in rs)
             print(f"- {size}×{size}, slip {slip}: ltlrl P ≥ LCRL P on {ge}/{len(rs)} seeds; median CPU ratio "
-                  f"ltlrl/LCRL {ratio:.2f}; median env steps {steps:,.0f} "
+                  f"ltlrl/LCRL {ratio:.3f}, ≤ 1/10 on {tenth}/{len(rs)}; median env steps {steps:,.0f} "
                   f"vs {statistics.median(r['stepsl'] for r in rs):,.0f}")
     sizes = " ".join(map(str, args.sizes))
     print(f"\ncommand: python bench/lcrl_policy.py --seeds {args.seeds} --sizes {sizes}")

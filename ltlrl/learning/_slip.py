@@ -39,6 +39,7 @@ processes, Wiley 1994, ch. 7 (positive models: the optimal value is the least fi
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from collections.abc import Callable
@@ -65,8 +66,8 @@ from ltlrl.learning._slip_product import (
 from ltlrl.ltl import And, Atom, Formula, Globally, Not
 
 __all__ = ["ACCEPT_DISCOUNT", "CHECK_MARGIN", "MODEL_TOL", "STABLE_TOL", "SlipOutcome", "check_passes",
-           "estimate_theta", "likely_run", "make_policy", "objective_formula", "run_probability",
-           "solve_model"]
+           "estimate_theta", "likely_run", "make_policy", "objective_automaton", "objective_formula",
+           "run_probability", "solve_model"]
 
 log = logging.getLogger(__name__)
 
@@ -138,6 +139,15 @@ def objective_formula(formula: Formula, forbidden: tuple[str, ...]) -> Formula:
             out = And(out, g)
             have.add(g)
     return out
+
+
+@functools.lru_cache(maxsize=32)
+def objective_automaton(formula: Formula, forbidden: tuple[str, ...]) -> BuchiAutomaton:
+    """The limit-deterministic automaton of :func:`objective_formula` (cached: automata are immutable and a
+    benchmark or a sweep learns the same task many times)."""
+    from ltlrl.automata import to_semi_deterministic, translate
+
+    return to_semi_deterministic(translate(objective_formula(formula, forbidden)))
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -286,6 +296,7 @@ class SlipOutcome:
     ep_steps: list[int] = field(default_factory=list)
     ep_accepting: list[int] = field(default_factory=list)
     ep_end: list[int] = field(default_factory=list)
+    values: np.ndarray | None = None  # the exact check's per-node probabilities of (move, pick)
 
 
 def estimate_theta(seen: np.ndarray, *, iterations: int = 200, init: np.ndarray | None = None) -> np.ndarray:
@@ -347,12 +358,13 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
     for c in range(world.n_cells):
         for d, c2 in enumerate(move_tab[c]):
             masks[c][int(c2)] = masks[c].get(int(c2), 0) | (1 << d)
-    seen = np.zeros((D, 1 << D))  # seen[a, mask]: samples of action a whose outcome was one of ``mask``
+    # seen[a][mask]: samples of action a whose outcome was one of ``mask`` (a list: one step adds one)
+    seen: list[list[float]] = [[0.0] * (1 << D) for _ in range(D)]
 
     last_theta: list[np.ndarray] = []
 
     def theta_hat() -> np.ndarray:
-        th = estimate_theta(seen, init=last_theta[-1] if last_theta else None)
+        th = estimate_theta(np.array(seen), init=last_theta[-1] if last_theta else None)
         last_theta[:] = [th]
         return th
 
@@ -363,7 +375,7 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
     out = SlipOutcome(tables=tab, move=move, pick=pick, start=_start_node(tab, v), probability=-1.0,
                       model_probability=0.0, exact=True, reached=np.zeros(0, dtype=np.int64), residual=0.0,
                       steps=0, episodes=0, rounds=0, stop="budget", interrupted=False, theta=theta_hat(),
-                      counts=seen)
+                      counts=np.array(seen))
     if out.start < 0:
         chk = chain_probability(tab, truth, move, pick, -1)
         out.probability, out.stop = 0.0, "the start already violates the objective"
@@ -382,40 +394,45 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
     ep_t = 0
     ep_acc = 0
     block = 8192
-    uni = rng.random(block)
-    ints = rng.integers(D ** n, size=block)
+    uni = rng.random(block).tolist()
+    ints = rng.integers(D ** n, size=block).tolist()
     ui = 0
+    accepting_l = tab.accepting.tolist()
+    succ: dict[int, list[int]] = {}  # node * K + j -> the candidate successors (the rows visited so far)
+    n_out = tab.cand.shape[1]
     cells = list(world.start)
     try:
         while step < budget:
             if ui >= block:
-                uni = rng.random(block)
-                ints = rng.integers(D ** n, size=block)
+                uni = rng.random(block).tolist()
+                ints = rng.integers(D ** n, size=block).tolist()
                 ui = 0
-            a = int(ints[ui]) if uni[ui] < eps_now else move_l[node]
+            a = ints[ui] if uni[ui] < eps_now else move_l[node]
             ui += 1
             acts = [(a // D ** i) % D for i in range(n)]
             cells2 = list(world.step(cells, acts, rng))
             step += 1
             for i in range(n):
-                seen[acts[i], masks[cells[i]][cells2[i]]] += 1.0
+                seen[acts[i]][masks[cells[i]][cells2[i]]] += 1.0
             j = 0
             for i in range(n):
                 d = move_tab[cells[i]].index(cells2[i])
                 j += d * D ** i
-            row = tab.cand[node, j]
-            ok = row[row >= 0]
+            key = node * n_out + j
+            ok = succ.get(key)
+            if ok is None:
+                ok = succ[key] = [int(c) for c in tab.cand[node, j] if c >= 0]
             ep_t += 1
-            if ok.shape[0] == 0 or ep_t >= episode_length:
+            if not ok or ep_t >= episode_length:
                 out.returns.append(float(ep_acc > 0))
                 out.ep_steps.append(ep_t)
                 out.ep_accepting.append(ep_acc)
                 out.ep_end.append(step)
                 node, cells, ep_t, ep_acc = out.start, list(world.start), 0, 0
             else:
-                node = int(ok[int(np.argmax(v[ok]))]) if ok.shape[0] > 1 else int(ok[0])
+                node = ok[int(np.argmax(v[ok]))] if len(ok) > 1 else ok[0]
                 cells = cells2
-                if tab.accepting[node]:
+                if accepting_l[node]:
                     ep_acc += 1
             if step >= next_round or step == budget:
                 next_round = min(2 * next_round, next_round + round_step)
@@ -437,6 +454,7 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
                     out.probability, out.model_probability = exact.probability, model.probability
                     out.exact = exact.exact
                     out.reached, out.residual, out.best_step = exact.reached, exact.residual, step
+                    out.values = exact.values
                     out.theta = th
                 if progress is not None:
                     progress(step, budget, exact.probability)
@@ -463,10 +481,11 @@ def run_probability(world: GridWorld, aut: BuchiAutomaton, *, forbidden: tuple[s
             out.exact = exact.exact
             out.model_probability = chain_probability(tab, th, move, pick, start).probability
             out.reached, out.residual, out.best_step, out.theta = exact.reached, exact.residual, step, th
+            out.values = exact.values
             out.rounds += 1
     out.steps = step
     out.episodes = len(out.returns)
-    out.counts = seen
+    out.counts = np.array(seen)
     return out
 
 
@@ -570,7 +589,8 @@ def likely_run(out: SlipOutcome, *, max_steps: int = 10_000) -> tuple[tuple[dict
     if out.start < 0:
         return (), None, []
     # which nodes of the chain can still succeed: the exact values of the policy's chain
-    value = chain_probability(tab, truth, out.move, out.pick, out.start).values
+    value = (out.values if out.values is not None
+             else chain_probability(tab, truth, out.move, out.pick, out.start).values)
     node = out.start
     seen: dict[int, int] = {}
     steps: list[dict[str, Any]] = []

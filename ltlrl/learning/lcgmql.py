@@ -898,13 +898,18 @@ def _learn_probability(scenario: Any, cfg: LearnConfig, rng: np.random.Generator
                        seed: int | np.random.Generator | None, anytime: Anytime,
                        callback: Callable[[LearnProgress], None] | None) -> LearnResult:
     """The probability objective (:mod:`ltlrl.learning._slip`)."""
-    from ltlrl.automata import to_semi_deterministic, translate
     from ltlrl.envs import GridWorld
-    from ltlrl.learning._slip import check_passes, likely_run, make_policy, objective_formula, run_probability
+    from ltlrl.learning._slip import (
+        check_passes,
+        likely_run,
+        make_policy,
+        objective_automaton,
+        run_probability,
+    )
 
     world = GridWorld.from_scenario(scenario, use_options=False)
     forbidden = tuple(scenario.forbidden)
-    aut = to_semi_deterministic(translate(objective_formula(scenario.formula, forbidden)))
+    aut = objective_automaton(scenario.formula, forbidden)
     fixed = cfg.fixed_steps
     budget = fixed if fixed is not None else cfg.max_steps
 
