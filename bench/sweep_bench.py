@@ -8,7 +8,7 @@ work each) go through each executor with 2 workers. What the executor adds per r
 (of the whole process tree: driver, workers, Ray's raylet and GCS, read from /proc) minus the run's own
 CPU time in this process; wall time per run is printed beside it. Ray's instance is started beforehand and
 its start-up (``ray.init`` plus the first tasks, which start the worker processes) is reported apart.
-*Sweep*: ``examples/sweeps/gamma_options.toml`` with ``--seeds`` seeds (8 settings × seeds runs of 0.1–0.5
+*Sweep*: ``examples/sweeps/paper_protocol.toml`` with ``--seeds`` seeds (4 settings × seeds runs of about 0.5
 CPU s each) in this process (1 worker), on the local pool (2 workers) and on Ray (2 CPUs); speed-up =
 in-process wall ÷ executor wall, with the CPU seconds beside it. Every measurement runs in a fresh process
 (Ray's threads never meet a fork), the three kinds in turn, ``--repeat`` times; medians, printed with the
@@ -36,7 +36,7 @@ from ltlrl.bench.ray_executor import ray_session
 from ltlrl.bench.sweep import load_sweep, sweep_runs
 
 ROOT = Path(__file__).resolve().parent.parent
-SWEEP = ROOT / "examples" / "sweeps" / "gamma_options.toml"
+SWEEP = ROOT / "examples" / "sweeps" / "paper_protocol.toml"
 MODES = ("inproc", "local", "ray")
 
 
@@ -125,7 +125,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--tiny", type=int, default=60, help="near-empty runs per executor (default 60)")
     ap.add_argument("--repeat", type=int, default=3, help="repetitions, median taken (default 3)")
-    ap.add_argument("--seeds", type=int, default=3, help="seeds of the sweep (default 3: 24 runs)")
+    ap.add_argument("--seeds", type=int, default=5, help="seeds of the sweep (default 5: 20 runs)")
     ap.add_argument("--measure", choices=MODES, help=argparse.SUPPRESS)  # one measurement, as JSON
     args = ap.parse_args()
     if args.measure:
@@ -195,7 +195,7 @@ def main() -> None:
             "once per command.\n"
         )
     print(
-        f"**A sweep**: the {n_runs} runs of `examples/sweeps/gamma_options.toml` with {args.seeds} seeds.\n"
+        f"**A sweep**: the {n_runs} runs of `examples/sweeps/{SWEEP.name}` with {args.seeds} seeds.\n"
     )
     print("| executor | wall s | speed-up | CPU s |")
     print("|---|---|---|---|")
