@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
-from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, deterministic, reduce_ba
+from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, deterministic, reduce_ba, sccs
 from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, Tgba, build_tgba
 from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
@@ -48,7 +48,37 @@ def _translate_ba_classified(f: Formula, index: dict[str, int], g: GuardAlgebra,
     tgba = build_tgba(pool, root, **limits)
     if tgba is None:
         return Ba(1, 0, (False,), ({},)), True
-    return _reduced(tgba, g), pool.is_obligation(root)
+    return _reduced(_suspend(tgba), g), pool.is_obligation(root)
+
+
+def _suspend(t: Tgba) -> Tgba:
+    """``t`` with a rejecting ``true`` self-loop on each transient state whose formula ``f`` is suspendable
+    (``X f ≡ f``, :meth:`Pool.is_suspendable`), as Spot's tableau lets such a state wait.
+
+    Sound: ``q`` is on no cycle, so a run uses the new loop only during its first steps, and the loop is in
+    no acceptance set (there is at least one), so a run may not stay on it; the new language of ``q`` is
+    ``Σ* L(f) = L(f)``, and every other state's language, which depends on ``q``'s only, is unchanged. The
+    loop then lets simulation merge ``q`` with a successor that only waits for part of ``f`` (the initial
+    state of ``FG a | (GF b & GF c)`` with the state of ``FG a``).
+    """
+    if t.n_sets == 0:
+        return t
+    n = len(t.states)
+    comp = sccs(n, [[d for _, d, _ in out] for out in t.edges])
+    size: dict[int, int] = {}
+    for c in comp:
+        size[c] = size.get(c, 0) + 1
+    pool = t.pool
+    every = (1 << t.n_sets) - 1
+    edges = list(t.edges)
+    changed = False
+    for q, out in enumerate(t.edges):
+        if size[comp[q]] > 1 or any(d == q for _, d, _ in out):
+            continue
+        if all(pool.is_suspendable(o) for o in t.states[q]):
+            edges[q] = (*out, (pool.full, q, every))
+            changed = True
+    return Tgba(pool, t.states, tuple(edges), t.n_sets, t.initial) if changed else t
 
 
 def _reduced(tgba: Tgba, g: GuardAlgebra) -> Ba:

@@ -382,6 +382,30 @@ class Pool:
         memo: dict[int, tuple[bool, bool, bool]] = {}
         return bool(self._bottom_up(f, memo, self._kids, lambda x: self._classes(x, memo))[2])
 
+    def is_suspendable(self, f: int) -> bool:
+        """Whether ``f`` is syntactically both a pure eventuality (``F f ≡ f``) and purely universal
+        (``G f ≡ f``); then ``X f ≡ f`` (Babiak et al. 2012), so ``f``'s language is closed under adding or
+        removing a first letter."""
+        if not self.eventual[f]:
+            return False
+        memo: dict[int, bool] = {}
+
+        def universal(x: int) -> bool:
+            k = self.kind[x]
+            if k in (TT, FF):
+                return True
+            if k == LIT:
+                return False
+            if k in (AND, OR):
+                return all(memo[c] for c in self.args(x))
+            if k == X:
+                return memo[self.left(x)]
+            if k == U:  # a U b with a and b universal: b once, then always; before, a always
+                return memo[self.left(x)] and memo[self.b[x]]
+            return self.left(x) == self.false or memo[self.b[x]]  # a R u ≡ u when u ≡ G u
+
+        return bool(self._bottom_up(f, memo, self._kids, universal))
+
     def _classes(self, x: int, memo: dict[int, tuple[bool, bool, bool]]) -> tuple[bool, bool, bool]:
         """(safety, guarantee, obligation) of node ``x`` from its operands' classes."""
         k = self.kind[x]
