@@ -6,7 +6,7 @@ state (as Spot does), so its cost does not depend on the number of letters.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -154,40 +154,9 @@ def direct_simulation(ba: Ba, g: GuardAlgebra, *, preorder: bool = True) -> list
     sim = [(acc_mask if acc_eff[q] else everyone) | 1 << q for q in range(n)]
     ys = [g.aux(f"y{q}") for q in range(n)]
     not_acc = ~g.aux("acc")
-    empty = g.false
     if not preorder:
         return _equivalence(ba, g, acc_eff, ys, not_acc)
-    while True:
-        cube: list[Any] = []
-        for d in range(n):
-            y = g.true
-            x = sim[d]
-            while x:
-                low = x & -x
-                y = y & ys[low.bit_length() - 1]
-                x ^= low
-            cube.append(y)
-        sig = []
-        for q in range(n):
-            u = empty
-            for d, m in ba.succ[q].items():
-                u = u | (m & cube[d])
-            sig.append(u if acc_eff[q] else u & not_acc)
-        new = []
-        for q in range(n):
-            s = 1 << q
-            x = sim[q] & ~s
-            sq = sig[q]
-            while x:
-                low = x & -x
-                x ^= low
-                q2 = low.bit_length() - 1
-                if (sq & ~sig[q2]) == empty:
-                    s |= low
-            new.append(s)
-        if new == sim:
-            return sim
-        sim = new
+    return _refine(g, ba.succ, sim, ys, [g.true if acc_eff[q] else not_acc for q in range(n)])
 
 
 def reverse_simulation(ba: Ba, g: GuardAlgebra) -> list[int]:
@@ -216,6 +185,18 @@ def reverse_simulation(ba: Ba, g: GuardAlgebra) -> list[int]:
     ys = [g.aux(f"y{q}") for q in range(n)]
     not_acc = ~g.aux("acc")
     not_init = ~g.aux("init")
+    marks = [(g.true if acc_eff[q] else not_acc) & (g.true if q == ba.initial else not_init)
+             for q in range(n)]
+    return _refine(g, pred, sim, ys, marks)
+
+
+def _refine(g: GuardAlgebra, edges: Sequence[Mapping[int, Any]], sim: list[int], ys: Sequence[Any],
+            marks: Sequence[Any]) -> list[int]:
+    """Refine the candidate relation ``sim`` (bitmasks) until stable: ``q'`` stays in ``sim[q]`` while the
+    signature of ``q`` implies that of ``q'``, the signature being ``marks[q] ∧ ∨ m ∧ Y(d)`` over the edges
+    ``d -> m`` of ``edges[q]`` (successors for :func:`direct_simulation`, predecessors for
+    :func:`reverse_simulation`) and ``Y(d)`` the conjunction of the ``ys`` of the states ``sim[d]`` holds."""
+    n = len(edges)
     empty = g.false
     while True:
         cube: list[Any] = []
@@ -230,13 +211,9 @@ def reverse_simulation(ba: Ba, g: GuardAlgebra) -> list[int]:
         sig = []
         for q in range(n):
             u = empty
-            for p, m in pred[q].items():
-                u = u | (m & cube[p])
-            if not acc_eff[q]:
-                u = u & not_acc
-            if q != ba.initial:
-                u = u & not_init
-            sig.append(u)
+            for d, m in edges[q].items():
+                u = u | (m & cube[d])
+            sig.append(u & marks[q])
         new = []
         for q in range(n):
             s = 1 << q
