@@ -14,7 +14,17 @@ from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STAT
 from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
 from ltlrl.automata.buchi import MAX_APS, BuchiAutomaton
 from ltlrl.errors import AutomatonTooLarge, InvalidAutomatonError
-from ltlrl.ltl.formula import TRUE, And, Atom, Finally, Formula, Globally, Not, is_propositional
+from ltlrl.ltl.formula import (
+    TRUE,
+    And,
+    Atom,
+    Finally,
+    Formula,
+    Globally,
+    Not,
+    conjuncts,
+    is_propositional,
+)
 
 __all__ = ["translate_builtin"]
 
@@ -189,19 +199,6 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
         return _translate(f, aps, index, g, limits)
 
 
-def _conjuncts(f: Formula) -> list[Formula]:
-    """The operands of a top-level conjunction, left to right (iterative)."""
-    out: list[Formula] = []
-    stack = [f]
-    while stack:
-        h = stack.pop()
-        if isinstance(h, And):
-            stack.extend((h.right, h.left))
-        else:
-            out.append(h)
-    return out
-
-
 def _drop_valid_conjuncts(f: Formula, index: dict[str, int], g: GuardAlgebra) -> Formula:
     """``f`` without the top-level temporal conjuncts that are valid (their negation has an empty automaton).
 
@@ -209,7 +206,7 @@ def _drop_valid_conjuncts(f: Formula, index: dict[str, int], g: GuardAlgebra) ->
     valid); each check is the translation of one small negated conjunct, given up past
     :data:`VALIDITY_CHECK_STATES` states.
     """
-    parts = _conjuncts(f)
+    parts = list(conjuncts(f))
     if len(parts) < 2:
         return f
     kept = []

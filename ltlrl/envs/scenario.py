@@ -823,21 +823,9 @@ def implied_invariants(formula: Formula) -> frozenset[str]:
     >>> sorted(implied_invariants(parse("F goal | G !obs")))
     []
     """
-    from ltlrl.ltl.formula import And, Atom, Globally, Not
+    from ltlrl.ltl.formula import Atom, Globally, Not, conjuncts
 
     out: set[str] = set()
-
-    def conjuncts(f: Formula) -> list[Formula]:  # without recursion: tasks may be 1000 conjuncts long
-        out: list[Formula] = []
-        stack = [f]
-        while stack:
-            g = stack.pop()
-            if isinstance(g, And):
-                stack += [g.right, g.left]
-            else:
-                out.append(g)
-        return out
-
     for c in conjuncts(formula):
         if isinstance(c, Globally):
             for inner in conjuncts(c.arg):

@@ -63,7 +63,7 @@ from ltlrl.learning._slip_product import (
     solve_sparse,
     true_theta,
 )
-from ltlrl.ltl import And, Atom, Formula, Globally, Not
+from ltlrl.ltl import Formula, with_invariants
 
 __all__ = ["ACCEPT_DISCOUNT", "CHECK_MARGIN", "MODEL_TOL", "STABLE_TOL", "SlipOutcome", "check_passes",
            "estimate_theta", "likely_run", "make_policy", "objective_automaton", "objective_formula",
@@ -124,21 +124,7 @@ def objective_formula(formula: Formula, forbidden: tuple[str, ...]) -> Formula:
     >>> to_string(objective_formula(parse("F g & G !obs"), ("collision", "obs")))
     'F g & G !obs & G !collision'
     """
-    have: set[Formula] = set()
-    stack = [formula]
-    while stack:
-        f = stack.pop()
-        if isinstance(f, And):
-            stack += [f.left, f.right]
-        else:
-            have.add(f)
-    out = formula
-    for p in forbidden:
-        g = Globally(Not(Atom(p)))
-        if g not in have:
-            out = And(out, g)
-            have.add(g)
-    return out
+    return with_invariants(formula, forbidden)
 
 
 @functools.lru_cache(maxsize=32)

@@ -22,8 +22,10 @@ from ltlrl.ltl.formula import (
     WeakUntil,
     Xor,
     atoms,
+    conjuncts,
     is_propositional,
     subformulas,
+    with_invariants,
 )
 from ltlrl.ltl.normal import is_nnf, nnf, simplify, structurally_equal
 from ltlrl.ltl.parser import parse
@@ -55,6 +57,7 @@ __all__ = [
     "Word",
     "Xor",
     "atoms",
+    "conjuncts",
     "evaluate",
     "evaluate_positions",
     "holds",
@@ -67,4 +70,5 @@ __all__ = [
     "structurally_equal",
     "subformulas",
     "to_string",
+    "with_invariants",
 ]

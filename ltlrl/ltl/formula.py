@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -254,6 +255,46 @@ class StrongRelease(BinaryOp):
     """``left M right``: ``left R right`` and ``F left``."""
 
     symbol: ClassVar[str] = "M"
+
+
+def conjuncts(f: Formula) -> tuple[Formula, ...]:
+    """The operands of a top-level conjunction, left to right (iterative: tasks may be 1000 conjuncts long).
+
+    Examples
+    --------
+    >>> a, b, c = Atom("a"), Atom("b"), Atom("c")
+    >>> conjuncts(And(And(a, b), Or(a, c))) == (a, b, Or(a, c))
+    True
+    """
+    out: list[Formula] = []
+    stack = [f]
+    while stack:
+        h = stack.pop()
+        if isinstance(h, And):
+            stack += [h.right, h.left]
+        else:
+            out.append(h)
+    return tuple(out)
+
+
+def with_invariants(f: Formula, props: Iterable[str]) -> Formula:
+    """``f & G !p`` for every ``p`` of ``props`` whose ``G !p`` is not already a top-level conjunct of ``f``
+    (the objective "the task, and no forbidden proposition ever holds").
+
+    Examples
+    --------
+    >>> f = And(Finally(Atom("g")), Globally(Not(Atom("obs"))))
+    >>> with_invariants(f, ("collision", "obs")) == And(f, Globally(Not(Atom("collision"))))
+    True
+    """
+    have = set(conjuncts(f))
+    out = f
+    for p in props:
+        g = Globally(Not(Atom(p)))
+        if g not in have:
+            out = And(out, g)
+            have.add(g)
+    return out
 
 
 def subformulas(f: Formula) -> tuple[Formula, ...]:

@@ -38,7 +38,7 @@ from ltlrl.envs.grid import ACTIONS
 from ltlrl.envs.scenario import Scenario
 from ltlrl.envs.world import GridWorld
 from ltlrl.errors import InconsistencyError, LtlrlError, ScenarioError
-from ltlrl.ltl import And, Atom, Formula, Globally, Not
+from ltlrl.ltl import Formula, with_invariants
 from ltlrl.plan._linalg import solve
 from ltlrl.plan._mdp import backward_layers, end_components, topological_blocks
 from ltlrl.plan._slip_product import DEFAULT_MAX_SLIP_STATES, SlipProduct, build_slip_product, joint_outer
@@ -92,21 +92,7 @@ def objective(scenario: Scenario) -> Formula:
     >>> sc.forbidden, to_string(objective(sc))
     (('collision', 'obs'), 'F g & G !obs & G !collision')
     """
-    out = scenario.formula
-    have: set[Formula] = set()
-    stack = [out]
-    while stack:
-        f = stack.pop()
-        if isinstance(f, And):
-            stack += [f.left, f.right]
-        else:
-            have.add(f)
-    for p in scenario.forbidden:
-        g = Globally(Not(Atom(p)))
-        if g not in have:
-            out = And(out, g)
-            have.add(g)
-    return out
+    return with_invariants(scenario.formula, scenario.forbidden)
 
 
 def objective_automaton(scenario: Scenario, *, backend: str = "auto") -> BuchiAutomaton:

@@ -36,7 +36,20 @@ from ltlrl.errors import (
     UnknownPropositionError,
     did_you_mean,
 )
-from ltlrl.ltl import TRUE, And, Atom, Finally, Formula, Globally, Not, evaluate, parse, to_string
+from ltlrl.ltl import (
+    TRUE,
+    And,
+    Atom,
+    Finally,
+    Formula,
+    Globally,
+    Not,
+    conjuncts,
+    evaluate,
+    parse,
+    to_string,
+    with_invariants,
+)
 from ltlrl.policy import Policy, policy_sha256, read_policy
 from ltlrl.verify._graph import best_lasso
 from ltlrl.verify.certificate import NOTIONS, Certificate, Counterexample, Lasso, Step
@@ -331,12 +344,6 @@ def _explain_props(
     return out
 
 
-def _conjuncts(f: Formula) -> list[Formula]:
-    if isinstance(f, And):
-        return _conjuncts(f.left) + _conjuncts(f.right)
-    return [f]
-
-
 def _reach_phrase(scenario: Scenario, p: str) -> str:
     spec = next((s for s in scenario.propositions if s.name == p), None)
     if spec is not None and spec.kind == "region":
@@ -353,7 +360,7 @@ def _task_hints(
     hints = []
     ever = set().union(*prefix, *cycle)
     looped = set().union(*cycle)
-    for c in _conjuncts(scenario.formula):
+    for c in conjuncts(scenario.formula):
         if evaluate(c, prefix, cycle):
             continue
         if isinstance(c, Finally) and isinstance(c.arg, Atom) and c.arg.name not in ever:
@@ -693,18 +700,6 @@ def safety_formula(props: Sequence[str]) -> Formula:
     return Globally(body)
 
 
-def _with_safety(formula: Formula, props: Sequence[str]) -> Formula:
-    """``formula & G !p`` for every ``p`` whose ``G !p`` is not already a top-level conjunct."""
-    have = set(_conjuncts(formula))
-    out = formula
-    for p in props:
-        g = Globally(Not(Atom(p)))
-        if g not in have:
-            out = And(out, g)
-            have.add(g)
-    return out
-
-
 def _probabilities(
     scenario: Scenario,
     system: InducedSystem,
@@ -720,7 +715,7 @@ def _probabilities(
     """P(task), P(safe), P(both) of the induced chain, checked against the qualitative verdicts."""
     chain = chain_of(system)
     formulas = {"task": scenario.formula, "safe": safety_formula(props),
-                "both": _with_safety(scenario.formula, props)}
+                "both": with_invariants(scenario.formula, props)}
     solved: dict[str, Solved | None] = {}
     try:
         for key, f in formulas.items():
