@@ -137,6 +137,8 @@ class Pool:
                 flat.add(f)
         if not flat:
             return unit
+        if kind == OR:
+            flat = self._weak_untils(flat)
         if kind == OR:  # F a | F b | e = F(a | b | e) for pure eventualities e: one eventuality, not many
             fins = [f for f in flat if self.kind[f] == U and self.a[f] == self.true]
             inside = [self.b[f] for f in fins]
@@ -167,6 +169,46 @@ class Pool:
             return next(iter(kept))
         fs = frozenset(kept)
         return self._node(kind, fs, -1, 1 + sum(self.size[g] for g in fs))
+
+    def _weak_untils(self, flat: set[int]) -> set[int]:
+        """The disjuncts ``flat`` with ``G a | a U b`` and ``G a | F(!a & e)`` (``e`` a conjunction of pure
+        eventualities) made one ``a W b``: the automaton then waits in one state instead of guessing
+        between two branches. ``X c | X d`` becomes ``X(c | d)`` when that lets ``c | d`` make one
+        (dac-41: ``!p3 | X G !p4 | X F(p4 & F p0)``); merged always, it makes other automata larger.
+
+        ``F(!a & e) ≡ a U (!a & e)``: the first position where ``!a`` holds comes no later than one where
+        ``!a & e`` holds, and ``e`` (``F e ≡ e``) holds at every earlier position too.
+        """
+        nexts = [f for f in flat if self.kind[f] == X]
+        if len(nexts) >= 2:  # X a | X b = X(a | b) (Spot's rule), here only when it makes such an a W b
+            inner: set[int] = set()
+            for f in nexts:
+                x = self.left(f)
+                inner |= self.args(x) if self.kind[x] == OR else {x}
+            if self._weak_untils(inner) != inner:
+                return self._weak_untils((flat - set(nexts)) | {self.next_(self.or_(*inner))})
+        globs = [f for f in flat if self.kind[f] == R and self.a[f] == self.false]
+        if not globs:
+            return flat
+        for gf in globs:
+            a = self.b[gf]
+            na = self.neg(a)
+            for f in sorted(flat):
+                if self.kind[f] != U or f == gf:
+                    continue
+                b = self.b[f]
+                if self.a[f] == a:
+                    pass
+                elif self.a[f] == self.true:
+                    rest = self.conjuncts(b) - {na}
+                    if len(rest) == len(self.conjuncts(b)) or not all(self.eventual[x] for x in rest):
+                        continue
+                else:
+                    continue
+                out = set(flat) - {gf, f}
+                out.add(self.release(b, self.or_(b, a)))  # a W b = b R (b | a)
+                return self._weak_untils(out)
+        return flat
 
     def _absorb(self, items: Iterable[int], *, conj: bool) -> list[int]:
         kept: list[int] = []

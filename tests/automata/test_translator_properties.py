@@ -12,7 +12,7 @@ from strategies import formulas, lasso_words
 from ltlrl.automata import BuchiAutomaton
 from ltlrl.automata._builtin import translate_builtin
 from ltlrl.ltl import evaluate
-from ltlrl.ltl.formula import FALSE, Formula, Not
+from ltlrl.ltl.formula import FALSE, And, Finally, Formula, Globally, Next, Not, Or, Until
 
 APS = ("a", "b", "c", "d")
 # Under the ci profile (max_examples=300) the main property runs 3000 formulas; under dev (100) 300.
@@ -81,6 +81,27 @@ def test_output_is_trim_with_one_satisfiable_guard_per_edge(f: Formula) -> None:
         assert a.n_states == 1 and not a.accepting and not a.edges
     else:
         assert a.live_states() == frozenset(range(a.n_states))
+
+
+def _weak_until_shapes(a: Formula, b: Formula, c: Formula) -> list[Formula]:
+    """Disjunctions the translator rewrites into one ``a W b`` (and near misses it must leave alone)."""
+    return [
+        Or(Globally(a), Until(a, b)),
+        Or(Globally(a), Finally(And(Not(a), Finally(b)))),  # F(!a & e), e eventual
+        Or(Globally(a), Finally(And(Not(a), b))),  # b not eventual: F(!a & b) is not a U (!a & b)
+        Or(c, Or(Next(Globally(a)), Next(Finally(And(Not(a), Finally(b)))))),  # X merged first
+        Globally(Or(c, Or(Next(Globally(Not(a))), Next(Until(Not(a), And(a, Finally(b))))))),
+        Or(Next(Globally(a)), Next(c)),  # X c | X d with no W to make
+    ]
+
+
+@settings(max_examples=SIDE_EXAMPLES)
+@given(formulas(APS, max_depth=2), formulas(APS, max_depth=2), formulas(APS, max_depth=2), FAST_WORDS)
+def test_weak_until_rewriting_keeps_the_language(a: Formula, b: Formula, c: Formula, words: list) -> None:
+    for f in _weak_until_shapes(a, b, c):
+        automaton = aut(f)
+        for prefix, cycle in words:
+            assert automaton.accepts(prefix, cycle) == evaluate(f, prefix, cycle), (str(f), prefix, cycle)
 
 
 @pytest.mark.parametrize("text", ["G F a & G F b & G F c", "G (a -> F b) & G (c -> F d)", "F G a | G F b"])
