@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
-from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, deterministic, reduce_ba, sccs
+from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, deterministic, merge_checked, reduce_ba, sccs
 from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, Tgba, build_tgba
 from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
@@ -34,6 +34,11 @@ VALIDITY_CHECK_STATES = 64
 WDBA_LIMIT = 64
 #: The second degeneralization order is tried only when the first gives at most this many states.
 SECOND_ORDER_LIMIT = 128
+#: States of a nondeterministic result are merged where a check against ``!f``'s automaton allows
+#: (:func:`~ltlrl.automata._reduce.merge_checked`) when it has at most this many states ...
+MERGE_STATES = 32
+#: ... and its product with ``!f``'s automaton at most this many state pairs (each check is one product).
+MERGE_PRODUCT = 1024
 
 
 def _atoms(f: Formula) -> set[str]:
@@ -107,8 +112,20 @@ def _reduced(tgba: Tgba, g: GuardAlgebra) -> Ba:
     return best
 
 
+def _negation(f: Formula, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any],
+              cache: dict[str, Ba | None]) -> Ba | None:
+    """The automaton of ``!f`` (stages 1-4), translated once per call of :func:`translate_builtin` and kept
+    in ``cache``; None when it passes the limits."""
+    if "neg" not in cache:
+        try:
+            cache["neg"] = _translate_ba(Not(f), index, g, limits)
+        except AutomatonTooLarge:
+            cache["neg"] = None
+    return cache["neg"]
+
+
 def _try_weak(f: Formula, ba: Ba, index: dict[str, int], g: GuardAlgebra, limits: dict[str, Any], *,
-              obligation: bool) -> Ba:
+              obligation: bool, cache: dict[str, Ba | None]) -> Ba:
     """The minimal weak deterministic automaton of ``f`` when it exists and is not larger than ``ba``.
 
     The candidate (subset construction) is built and minimized first; only when it is small enough is its
@@ -122,11 +139,8 @@ def _try_weak(f: Formula, ba: Ba, index: dict[str, int], g: GuardAlgebra, limits
     if weak.n > ba.n:
         return ba
     if not obligation:
-        try:
-            neg = _translate_ba(Not(f), index, g, limits)
-        except AutomatonTooLarge:
-            return ba
-        if not wdba_equivalent(ba, neg, cand, g):
+        neg = _negation(f, index, g, limits, cache)
+        if neg is None or not wdba_equivalent(ba, neg, cand, g):
             return ba
     return weak
 
@@ -145,6 +159,9 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
        "little brothers" are dropped.
     5. If the result is nondeterministic, a minimal weak deterministic automaton is tried (subset
        construction, checked equivalent against the automaton of ``!f``); it is kept when not larger.
+    6. If it is still nondeterministic (and small), states are merged greedily wherever the product of
+       the merged automaton with the automaton of ``!f`` stays empty (merging only adds words, so the
+       language is then unchanged).
 
     Parameters
     ----------
@@ -241,10 +258,15 @@ def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: Guard
     # try a (smaller) weak deterministic automaton: always for a nondeterministic result, and for a
     # deterministic syntactic obligation small enough for the subset construction (which is then the
     # automaton itself, made weak and minimized)
+    cache: dict[str, Ba | None] = {}
     if ba.n > 1 and (_size(ba, g)[1] or (obligation and ba.n <= WDBA_LIMIT)):
-        ba = _try_weak(f, ba, index, g, limits, obligation=obligation)
+        ba = _try_weak(f, ba, index, g, limits, obligation=obligation, cache=cache)
     if ba.n > 1 and ba.n <= PREORDER_LIMIT and _size(ba, g)[1]:  # the result only (not !f's automaton)
         ba = reduce_ba(ba, g, backward=True)
+    if 2 < ba.n <= MERGE_STATES and _size(ba, g)[1]:
+        neg = _negation(f, index, g, limits, cache)
+        if neg is not None and ba.n * neg.n <= MERGE_PRODUCT:
+            ba = merge_checked(ba, neg, g)
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:
         name = str(name_formula)

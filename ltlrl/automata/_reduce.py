@@ -1,4 +1,5 @@
-"""Language-preserving reductions of state-based Büchi automata with BDD guards (trim, simulation).
+"""Language-preserving reductions of state-based Büchi automata with BDD guards (trim, simulation, merges
+checked against the complement).
 
 Direct simulation is computed symbolically, with signatures over the guards and one class variable per
 state (as Spot does), so its cost does not depend on the number of letters.
@@ -13,7 +14,8 @@ from typing import Any
 from ltlrl._graphs import scc_ids
 from ltlrl.automata._bdd import GuardAlgebra
 
-__all__ = ["Ba", "deterministic", "reduce_ba", "reverse_simulation", "sccs", "trim"]
+__all__ = ["Ba", "deterministic", "intersection_nonempty", "merge_checked", "reduce_ba", "reverse_simulation",
+           "sccs", "trim"]
 
 #: Above this many states only simulation-*equivalent* states are merged (the full preorder costs n²);
 #: deterministic automata need no more than that anyway.
@@ -302,8 +304,13 @@ def _quotient(ba: Ba, sim: Sequence[int], g: GuardAlgebra) -> Ba | None:
                 break
     if not merged:
         return None
-    comp = sccs(ba.n, _graph(ba))
-    cyclic = _cyclic(ba, comp)
+    cyclic = _cyclic(ba, sccs(ba.n, _graph(ba)))
+    return _collapse(ba, rep, [ba.acc[q] and cyclic[q] for q in range(ba.n)], g)
+
+
+def _collapse(ba: Ba, rep: Sequence[int], acc_of: Sequence[bool], g: GuardAlgebra) -> Ba:
+    """``ba`` with every state ``q`` merged into ``rep[q]`` (guards joined); a class accepts when one of its
+    states has ``acc_of`` set."""
     succ: list[dict[int, Any]] = [{} for _ in range(ba.n)]
     for q in range(ba.n):
         out = succ[rep[q]]
@@ -312,9 +319,72 @@ def _quotient(ba: Ba, sim: Sequence[int], g: GuardAlgebra) -> Ba | None:
             out[rep[d]] = m if got is None else got | m
     acc = [False] * ba.n
     for q in range(ba.n):
-        acc[rep[q]] = acc[rep[q]] or (ba.acc[q] and cyclic[q])
-    keep = sorted(set(rep))
-    return _renumber(Ba(ba.n, rep[ba.initial], tuple(acc), tuple(succ)), keep, g)
+        acc[rep[q]] = acc[rep[q]] or acc_of[q]
+    return _renumber(Ba(ba.n, rep[ba.initial], tuple(acc), tuple(succ)), sorted(set(rep)), g)
+
+
+def intersection_nonempty(a: Ba, b: Ba, g: GuardAlgebra) -> bool:
+    """Whether some word is accepted by both ``a`` and ``b``: a reachable cycle of their product visits an
+    accepting state of each (an SCC of the product holding both kinds)."""
+    start = (a.initial, b.initial)
+    nodes = {start: 0}
+    order = [start]
+    adj: list[list[int]] = []
+    empty = g.false
+    i = 0
+    while i < len(order):
+        q, w = order[i]
+        i += 1
+        out = []
+        for d, m in a.succ[q].items():
+            for dw, mw in b.succ[w].items():
+                if (m & mw) != empty:
+                    y = (d, dw)
+                    j = nodes.get(y)
+                    if j is None:
+                        j = nodes[y] = len(order)
+                        order.append(y)
+                    out.append(j)
+        adj.append(out)
+    comp = sccs(len(order), adj)
+    size: dict[int, int] = {}
+    for c in comp:
+        size[c] = size.get(c, 0) + 1
+    seen_a: set[int] = set()
+    seen_b: set[int] = set()
+    for x, (q, w) in enumerate(order):
+        c = comp[x]
+        if size[c] > 1 or x in adj[x]:
+            if a.acc[q]:
+                seen_a.add(c)
+            if b.acc[w]:
+                seen_b.add(c)
+    return not seen_a.isdisjoint(seen_b)
+
+
+def merge_checked(ba: Ba, neg: Ba, g: GuardAlgebra) -> Ba:
+    """Merge states of ``ba`` greedily wherever the merge keeps the language, checked against ``neg``, an
+    automaton of the complement language.
+
+    Merging two states (joining their edges; the class accepts when either state does) can only add
+    accepting runs, so the result accepts at least ``L(ba)``; it accepts no more exactly when its product
+    with ``neg`` is empty. This finds merges no simulation relation sees (states whose languages agree only
+    in the context they are reached in). A pair whose merge failed is not tried again: every later quotient
+    is coarser, so its language is larger still. Each check costs one product, so the caller keeps ``ba``
+    and ``neg`` small.
+    """
+    rep = list(range(ba.n))
+    for p in range(ba.n):
+        for q in range(p + 1, ba.n):
+            rp, rq = rep[p], rep[q]
+            if rp == rq:
+                continue
+            cand = [rp if r == rq else r for r in rep]
+            if not intersection_nonempty(_collapse(ba, cand, ba.acc, g), neg, g):
+                rep = cand
+    if len(set(rep)) == ba.n:
+        return ba
+    return reduce_ba(_collapse(ba, rep, ba.acc, g), g)
 
 
 def _little_brothers(ba: Ba, sim: Sequence[int], g: GuardAlgebra) -> Ba | None:

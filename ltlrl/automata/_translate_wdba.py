@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ltlrl.automata._bdd import GuardAlgebra
-from ltlrl.automata._reduce import Ba, sccs
+from ltlrl.automata._reduce import Ba, intersection_nonempty, sccs
 
 #: The subset construction gives up when a subset's letters split into more cells than this.
 MAX_CELLS = 4096
@@ -121,37 +121,6 @@ def _ba_accepts_cycle_from(ba: Ba, starts: frozenset[int], cycle: Sequence[Any],
     )
 
 
-def _product_nonempty(a: Ba, w_succ: Sequence[dict[int, Any]], w_acc: Sequence[bool], w_init: int,
-                      g: GuardAlgebra) -> bool:
-    """Whether some word is accepted by both ``a`` and the weak deterministic automaton ``w``."""
-    start = (a.initial, w_init)
-    nodes = {start: 0}
-    order = [start]
-    adj: list[list[int]] = []
-    i = 0
-    while i < len(order):
-        q, w = order[i]
-        i += 1
-        out = []
-        for d, m in a.succ[q].items():
-            for dw, mw in w_succ[w].items():
-                if (m & mw) != g.false:
-                    y = (d, dw)
-                    j = nodes.get(y)
-                    if j is None:
-                        j = nodes[y] = len(order)
-                        order.append(y)
-                    out.append(j)
-        adj.append(out)
-    comp = sccs(len(order), adj)
-    size: dict[int, int] = {}
-    for c in comp:
-        size[c] = size.get(c, 0) + 1
-    return any(
-        a.acc[q] and w_acc[w] and (size[comp[x]] > 1 or x in adj[x]) for x, (q, w) in enumerate(order)
-    )
-
-
 def wdba_candidate(ba: Ba, g: GuardAlgebra, n_aps: int, *, limit: int = 64) -> Ba | None:
     """The subset construction of ``ba`` made weak by deciding each SCC with one of its cycles, or None.
 
@@ -186,7 +155,7 @@ def wdba_equivalent(ba: Ba, neg: Ba, w: Ba, g: GuardAlgebra) -> bool:
     ``neg`` is an automaton of the complement: the product of ``w`` with ``neg`` must be empty, and so must
     the product of ``ba`` with the complement of ``w``.
     """
-    if _product_nonempty(neg, w.succ, w.acc, w.initial, g):
+    if intersection_nonempty(neg, w, g):
         return False
     # complement: complete with a rejecting sink, flip acceptance (valid: acceptance is uniform per SCC)
     n = w.n
@@ -199,7 +168,7 @@ def wdba_equivalent(ba: Ba, neg: Ba, w: Ba, g: GuardAlgebra) -> bool:
         if covered != g.true:
             comp_succ[q][sink] = ~covered
     comp_acc = [not x for x in w.acc] + [True]
-    return not _product_nonempty(ba, comp_succ, comp_acc, w.initial, g)
+    return not intersection_nonempty(ba, Ba(n + 1, w.initial, tuple(comp_acc), tuple(comp_succ)), g)
 
 
 def try_wdba(ba: Ba, neg: Ba, g: GuardAlgebra, n_aps: int, *, limit: int = 64) -> Ba | None:

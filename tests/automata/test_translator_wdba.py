@@ -30,6 +30,6 @@ def test_obligations_skip_the_check_and_get_the_checked_automaton(monkeypatch: p
     formulas = [f for _, f, _ in spot_suite()[::2]]
     skipped = [translate_builtin(f) for f in formulas]
     real = _builtin._try_weak
-    monkeypatch.setattr(_builtin, "_try_weak", lambda *a, obligation: real(*a, obligation=False))
+    monkeypatch.setattr(_builtin, "_try_weak", lambda *a, obligation, **kw: real(*a, obligation=False, **kw))
     checked = [translate_builtin(f) for f in formulas]
     assert skipped == checked

@@ -1,0 +1,107 @@
+"""Merges checked against the negation's automaton (stage 6 of the built-in translator) and the product
+emptiness check they rest on."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import formulas
+
+from ltlrl.automata._bdd import algebra, no_cycle_gc
+from ltlrl.automata._builtin import _atoms, _translate_ba
+from ltlrl.automata._reduce import Ba, _collapse, intersection_nonempty, merge_checked
+from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES
+from ltlrl.ltl import evaluate, parse
+from ltlrl.ltl.formula import And, Formula, Not
+
+APS = ("a", "b", "c")
+LIMITS = {"max_states": DEFAULT_MAX_STATES, "max_edges": DEFAULT_MAX_EDGES}
+LETTERS = st.frozensets(st.sampled_from(APS))
+WORDS = st.lists(st.tuples(st.lists(LETTERS, max_size=4), st.lists(LETTERS, min_size=1, max_size=4)),
+                 min_size=1, max_size=8)
+
+
+def _index(*fs: Formula) -> dict[str, int]:
+    return {ap: j for j, ap in enumerate(sorted(set().union(*(_atoms(f) for f in fs))))}
+
+
+def _accepts(ba: Ba, g, index: dict[str, int], prefix: list, cycle: list) -> bool:
+    """Whether ``ba`` accepts the lasso ``prefix cycle^ω`` (runs over (state, position) pairs)."""
+    codes = [sum(1 << index[x] for x in w if x in index) for w in [*prefix, *cycle]]
+    k, n = len(prefix), len(prefix) + len(cycle)
+    nxt = [j + 1 if j + 1 < n else k for j in range(n)]
+    start = (ba.initial, 0)
+    seen = {start}
+    order = [start]
+    edges: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    while order:
+        q, j = order.pop()
+        out = [(d, nxt[j]) for d, m in ba.succ[q].items() if g.evaluate(m, codes[j])]
+        edges[(q, j)] = out
+        for y in out:
+            if y not in seen:
+                seen.add(y)
+                order.append(y)
+    # an accepting node (on the cycle part) that reaches itself
+    for x in seen:
+        if not ba.acc[x[0]] or x[1] < k:
+            continue
+        stack, reach = list(edges[x]), set()
+        while stack:
+            y = stack.pop()
+            if y == x:
+                return True
+            if y not in reach:
+                reach.add(y)
+                stack.extend(edges[y])
+    return False
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(APS, max_depth=4), WORDS)
+def test_checked_merges_keep_the_language(f: Formula, words: list) -> None:
+    index = _index(f)
+    g = algebra(None)
+    with no_cycle_gc():
+        ba = _translate_ba(f, index, g, LIMITS)
+        neg = _translate_ba(Not(f), index, g, LIMITS)
+        merged = merge_checked(ba, neg, g)
+        assert merged.n <= ba.n
+        for prefix, cycle in words:
+            assert _accepts(merged, g, index, prefix, cycle) == evaluate(f, prefix, cycle), (str(f), prefix,
+                                                                                              cycle)
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(APS, max_depth=3), formulas(APS, max_depth=3))
+def test_intersection_is_nonempty_iff_the_conjunction_is_satisfiable(f: Formula, h: Formula) -> None:
+    index = _index(f, h)
+    g = algebra(None)
+    with no_cycle_gc():
+        both = _translate_ba(And(f, h), index, g, LIMITS)
+        satisfiable = any(both.acc)  # the tableau's result is trim: no accepting state iff empty
+        assert intersection_nonempty(_translate_ba(f, index, g, LIMITS), _translate_ba(h, index, g, LIMITS),
+                                     g) is satisfiable
+
+
+def test_a_merge_that_adds_words_is_refused() -> None:
+    f = parse("X X a")  # four states in a chain; any merge of two of them accepts more words
+    index = _index(f)
+    g = algebra(None)
+    with no_cycle_gc():
+        ba = _translate_ba(f, index, g, LIMITS)
+        neg = _translate_ba(Not(f), index, g, LIMITS)
+        everything = _collapse(ba, [0] * ba.n, ba.acc, g)
+        assert intersection_nonempty(everything, neg, g)
+        assert merge_checked(ba, neg, g) == ba
+
+
+def test_merges_no_simulation_finds() -> None:
+    # sb-21: after the tableau, degeneralization and simulation 11 states; Spot's ltl2tgba -B needs 6
+    f = parse("G(p1 | G F p0) & G(p2 | G F !p0) | G p1 | G p2")
+    index = _index(f)
+    g = algebra(None)
+    with no_cycle_gc():
+        ba = _translate_ba(f, index, g, LIMITS)
+        merged = merge_checked(ba, _translate_ba(Not(f), index, g, LIMITS), g)
+    assert (ba.n, merged.n) == (11, 6)
