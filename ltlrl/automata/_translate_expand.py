@@ -249,6 +249,14 @@ class Pool:
                 return b
         if self.implies(a, b):  # a U b = b when a implies b
             return b
+        parts = self.args(b) if kb == OR else frozenset({b})
+        # a U (b | G a) = a W b = b R (b | a) (Spot's rule): the automaton waits for b instead of guessing
+        # when G a starts, and the until needs no acceptance set (dac-45: 10 states -> 6)
+        if a != self.true and any(self.kind[p] == R and self.a[p] == self.false for p in parts):
+            ga = self.release(self.false, a)
+            if ga in parts:
+                rest = self.or_(*(parts - {ga}))
+                return self.release(rest, self.or_(rest, a))
         return self._node(U, a, b, 1 + self.size[a] + self.size[b])
 
     def _under_g(self, b: int) -> int:
@@ -294,6 +302,13 @@ class Pool:
                 return b
         if self.implies(b, a):  # a R b = b when b implies a
             return b
+        parts = self.args(b) if kb == AND else frozenset({b})
+        # dually a R (b & F a) = a M b = b U (b & a) (Spot's rule)
+        if a != self.false and any(self.kind[p] == U and self.a[p] == self.true for p in parts):
+            fa = self.until(self.true, a)
+            if fa in parts:
+                rest = self.and_(*(parts - {fa}))
+                return self.until(rest, self.and_(rest, a))
         return self._node(R, a, b, 1 + self.size[a] + self.size[b])
 
     def _kids(self, f: int) -> tuple[int, ...]:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from ltlrl.automata._bdd import algebra, no_cycle_gc
 from ltlrl.automata._builtin import translate_builtin
+from ltlrl.automata._translate_expand import Pool
 from ltlrl.errors import InvalidAutomatonError
 from ltlrl.ltl import evaluate, parse
 from ltlrl.ltl.formula import FALSE, TRUE, And, Atom, Finally
@@ -200,3 +202,22 @@ def test_equivalent_formulas_give_equal_languages(text: str, other: str) -> None
             for z in letters:
                 assert a1.accepts([x, y], [z]) == a2.accepts([x, y], [z])
                 assert a1.accepts([x], [y, z]) == a2.accepts([x], [y, z])
+
+
+@pytest.mark.parametrize(
+    ("text", "canonical"),
+    [
+        ("a U (b | G a)", "a W b"),  # Spot's rules: the G a / F a branch is the weak form's other case
+        ("a U (b | c | G a)", "a W (b | c)"),
+        ("a U G a", "G a"),
+        ("a R (b & F a)", "a M b"),
+        ("a R (b & c & F a)", "a M (b & c)"),
+        ("a R F a", "F a"),
+        ("G(a -> (b U (c | G b)))", "G(a -> b W c)"),
+    ],
+)
+def test_weak_and_strong_forms_are_recognized(text: str, canonical: str) -> None:
+    aps = {"a": 0, "b": 1, "c": 2}
+    with no_cycle_gc():
+        pool = Pool(len(aps), algebra())
+        assert pool.from_formula(parse(text), aps) == pool.from_formula(parse(canonical), aps)

@@ -12,7 +12,7 @@ from strategies import formulas, lasso_words
 from ltlrl.automata import BuchiAutomaton
 from ltlrl.automata._builtin import translate_builtin
 from ltlrl.ltl import evaluate
-from ltlrl.ltl.formula import FALSE, And, Finally, Formula, Globally, Next, Not, Or, Until
+from ltlrl.ltl.formula import FALSE, And, Finally, Formula, Globally, Next, Not, Or, Release, Until
 
 APS = ("a", "b", "c", "d")
 # Under the ci profile (max_examples=300) the main property runs 3000 formulas; under dev (100) 300.
@@ -84,7 +84,7 @@ def test_output_is_trim_with_one_satisfiable_guard_per_edge(f: Formula) -> None:
 
 
 def _weak_until_shapes(a: Formula, b: Formula, c: Formula) -> list[Formula]:
-    """Disjunctions the translator rewrites into one ``a W b`` (and near misses it must leave alone)."""
+    """Formulas the translator rewrites into one ``a W b`` or ``a M b`` (and near misses to leave alone)."""
     return [
         Or(Globally(a), Until(a, b)),
         Or(Globally(a), Finally(And(Not(a), Finally(b)))),  # F(!a & e), e eventual
@@ -92,6 +92,12 @@ def _weak_until_shapes(a: Formula, b: Formula, c: Formula) -> list[Formula]:
         Or(c, Or(Next(Globally(a)), Next(Finally(And(Not(a), Finally(b)))))),  # X merged first
         Globally(Or(c, Or(Next(Globally(Not(a))), Next(Until(Not(a), And(a, Finally(b))))))),
         Or(Next(Globally(a)), Next(c)),  # X c | X d with no W to make
+        Until(a, Or(b, Globally(a))),  # a U (b | G a) = a W b
+        Until(a, Or(b, Or(c, Globally(a)))),
+        Until(a, Or(b, Globally(c))),  # near miss: G of another formula
+        Release(a, And(b, Finally(a))),  # a R (b & F a) = a M b
+        Release(a, And(b, And(c, Finally(a)))),
+        Release(a, And(b, Finally(c))),
     ]
 
 
