@@ -156,7 +156,8 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
     3. It is degeneralized per SCC into a state-based Büchi automaton (counter construction with level
        jumping; no counter where an SCC needs none).
     4. It is trimmed and reduced by direct simulation: equivalent states are merged and transitions to
-       "little brothers" are dropped.
+       "little brothers" are dropped; accepting flags no cycle needs are dropped when that lets
+       simulation find more.
     5. If the result is nondeterministic, a minimal weak deterministic automaton is tried (subset
        construction, checked equivalent against the automaton of ``!f``); it is kept when not larger.
     6. If it is still nondeterministic (and small), states are merged greedily wherever the product of

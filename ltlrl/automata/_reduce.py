@@ -15,7 +15,7 @@ from ltlrl._graphs import scc_ids
 from ltlrl.automata._bdd import GuardAlgebra
 
 __all__ = ["Ba", "deterministic", "intersection_nonempty", "merge_checked", "reduce_ba", "reverse_simulation",
-           "sccs", "trim"]
+           "sccs", "thin_acceptance", "trim"]
 
 #: Above this many states only simulation-*equivalent* states are merged (the full preorder costs n²);
 #: deterministic automata need no more than that anyway.
@@ -128,6 +128,43 @@ def normalize_acceptance(ba: Ba) -> Ba:
             for q in states:
                 acc[q] = True
     return Ba(ba.n, ba.initial, tuple(acc), ba.succ)
+
+
+def thin_acceptance(ba: Ba) -> Ba | None:
+    """``ba`` with the accepting flag dropped from every accepting state whose cycles all visit another
+    accepting state (checked one state after the other, against the flags dropped so far); ``None`` when
+    no flag can go.
+
+    Language-preserving: a run that visits such a state ``q`` infinitely often but every other accepting
+    state only finitely often would, from some point on, go round cycles through ``q`` that avoid the other
+    accepting states, and there are none. A flag that is not needed only restricts simulation (an accepting
+    state is simulated by accepting states only): in ``hkrss-30`` the state waiting for ``X !p1`` is
+    accepting, but only because its single successor is; without the flag the state of the until chain,
+    which also accepts ``!p1``, simulates it, and the edge to it goes as a little brother (6 states -> 5).
+    """
+    comp = sccs(ba.n, _graph(ba))
+    acc = list(ba.acc)
+    changed = False
+    for q in range(ba.n - 1, -1, -1):  # the states far from the initial one first
+        if not acc[q]:
+            continue
+        c = comp[q]
+        seen = {q}
+        stack = [q]
+        cycle = False
+        while stack and not cycle:
+            x = stack.pop()
+            for d in ba.succ[x]:
+                if d == q:
+                    cycle = True
+                    break
+                if comp[d] == c and not acc[d] and d not in seen:
+                    seen.add(d)
+                    stack.append(d)
+        if not cycle:
+            acc[q] = False
+            changed = True
+    return Ba(ba.n, ba.initial, tuple(acc), ba.succ) if changed else None
 
 
 def _graph(ba: Ba) -> list[list[int]]:
@@ -431,7 +468,9 @@ def reduce_ba(ba: Ba, g: GuardAlgebra, *, backward: bool = False) -> Ba:
     """Trim, normalize SCC acceptance, then merge simulation-equivalent states and drop little brothers.
 
     With ``backward``, a small nondeterministic automaton is also quotiented by reverse simulation
-    (:func:`reverse_simulation`) whenever direct simulation finds nothing more.
+    (:func:`reverse_simulation`) whenever direct simulation finds nothing more. When nothing else applies,
+    the accepting flags a nondeterministic automaton does not need are dropped (:func:`thin_acceptance`),
+    kept only when simulation then finds a merge or a little brother.
     """
     ba = normalize_acceptance(trim(ba, g))
     for _ in range(4 * ba.n + 4):
@@ -443,6 +482,11 @@ def reduce_ba(ba: Ba, g: GuardAlgebra, *, backward: bool = False) -> Ba:
             smaller = _little_brothers(ba, sim, g) if preorder else None
         if smaller is None and preorder and backward:  # merge backward-equivalent states
             smaller = _quotient(ba, reverse_simulation(ba, g), g)
+        if smaller is None and preorder:  # without the accepting flags it does not need, simulate again
+            thin = thin_acceptance(ba)
+            if thin is not None:
+                sim = direct_simulation(thin, g)
+                smaller = _quotient(thin, sim, g) or _little_brothers(thin, sim, g)
         if smaller is None:
             break
         ba = normalize_acceptance(trim(smaller, g))

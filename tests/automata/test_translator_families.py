@@ -19,9 +19,7 @@ from ltlrl.ltl import evaluate
 from ltlrl.ltl.formula import Formula, Not
 
 # label -> states the built-in translator needs where it is still above Spot's size (keep it shrinking).
-LARGER_THAN_SPOT = {
-    "hkrss-30": 6,
-}
+LARGER_THAN_SPOT: dict[str, int] = {}
 SUITE = spot_suite()
 
 
@@ -51,8 +49,8 @@ def test_totals() -> None:
     pinned = sum(LARGER_THAN_SPOT.get(label, s) for label, _, s in SUITE)
     # 1280 before the BDD rewrite, 1260 before co-simulation, 1232 before validity checks, 1224 before
     # suspended transient states, 1223 before weak-until rewriting, 1219 before merges checked against the
-    # negation, 1194 before a U (b | G a) = a W b; Spot 1206
-    assert ours <= pinned and ours <= 1190
+    # negation, 1194 before a U (b | G a) = a W b, 1190 before dropping accepting flags not needed; Spot 1206
+    assert ours <= pinned and ours <= 1188
     assert spot == 1206
 
 

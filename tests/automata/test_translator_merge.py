@@ -1,15 +1,17 @@
 """Merges checked against the negation's automaton (stage 6 of the built-in translator) and the product
-emptiness check they rest on."""
+emptiness check they rest on; accepting flags dropped where every cycle has another (stage 4)."""
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from strategies import formulas
 
+from ltlrl.automata import _reduce
 from ltlrl.automata._bdd import algebra, no_cycle_gc
-from ltlrl.automata._builtin import _atoms, _translate_ba
-from ltlrl.automata._reduce import Ba, _collapse, intersection_nonempty, merge_checked
+from ltlrl.automata._builtin import _atoms, _translate_ba, translate_builtin
+from ltlrl.automata._reduce import Ba, _collapse, intersection_nonempty, merge_checked, thin_acceptance
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES
 from ltlrl.ltl import evaluate, parse
 from ltlrl.ltl.formula import And, Formula, Not
@@ -105,3 +107,38 @@ def test_merges_no_simulation_finds() -> None:
         ba = _translate_ba(f, index, g, LIMITS)
         merged = merge_checked(ba, _translate_ba(Not(f), index, g, LIMITS), g)
     assert (ba.n, merged.n) == (11, 6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(APS, max_depth=4), WORDS)
+def test_thinned_acceptance_keeps_the_language(f: Formula, words: list) -> None:
+    index = _index(f)
+    g = algebra(None)
+    with no_cycle_gc():
+        ba = _translate_ba(f, index, g, LIMITS)
+        thin = thin_acceptance(ba) or ba
+        assert all(ba.acc[q] or not thin.acc[q] for q in range(ba.n))  # flags only go
+        for prefix, cycle in words:
+            assert _accepts(thin, g, index, prefix, cycle) == evaluate(f, prefix, cycle), (str(f), prefix,
+                                                                                            cycle)
+
+
+def test_thinning_checks_each_flag_against_the_flags_left() -> None:
+    g = algebra(None)
+    with no_cycle_gc():
+        # 0 -> 1 -> 0 -> 0, all accepting: either flag of the 2-cycle may go, not both; 0's self-loop keeps
+        # 0's; then 1 needs none (its only cycle visits 0)
+        two = Ba(2, 0, (True, True), ({1: g.true, 0: g.true}, {0: g.true}))
+        assert thin_acceptance(two) == Ba(2, 0, (True, False), two.succ)
+        ring = Ba(2, 0, (True, True), ({1: g.true}, {0: g.true}))  # only the 2-cycle: one flag stays
+        assert sum(thin_acceptance(ring).acc) == 1
+        assert thin_acceptance(Ba(1, 0, (True,), ({0: g.true},))) is None  # the only accepting state
+
+
+def test_flags_not_needed_stop_hiding_a_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
+    # hkrss-30: the state waiting for X !p1 is accepting only because its successor is; the state of the
+    # until chain simulates it once the flag is gone (Spot's ltl2tgba -B: 5 states)
+    f = parse("G(p0 & p1 & !p2 & X p2 -> X(X !p1 | p2 U !p2 U p2 U (!p1 | p3)))")
+    assert translate_builtin(f).n_states == 5
+    monkeypatch.setattr(_reduce, "thin_acceptance", lambda ba: None)
+    assert translate_builtin(f).n_states == 6
