@@ -8,7 +8,15 @@ from __future__ import annotations
 from typing import Any
 
 from ltlrl.automata._bdd import GuardAlgebra, algebra, iter_nodes, no_cycle_gc
-from ltlrl.automata._reduce import PREORDER_LIMIT, Ba, deterministic, merge_checked, reduce_ba, sccs
+from ltlrl.automata._reduce import (
+    PREORDER_LIMIT,
+    Ba,
+    deterministic,
+    deterministic_choice,
+    merge_checked,
+    reduce_ba,
+    sccs,
+)
 from ltlrl.automata._translate_degen import analyse, degeneralize, order_matters
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES, Pool, Tgba, build_tgba
 from ltlrl.automata._translate_wdba import minimize_wdba, wdba_candidate, wdba_equivalent
@@ -39,6 +47,11 @@ SECOND_ORDER_LIMIT = 128
 MERGE_STATES = 32
 #: ... and its product with ``!f``'s automaton at most this many state pairs (each check is one product).
 MERGE_PRODUCT = 1024
+#: A nondeterministic result of at most this many states is made deterministic by choosing one successor
+#: wherever there are several (:func:`~ltlrl.automata._reduce.deterministic_choice`) ...
+CHOICE_STATES = 32
+#: ... when there are at most this many ways to choose (each is one reduction and one product).
+CHOICE_LIMIT = 64
 
 
 def _atoms(f: Formula) -> set[str]:
@@ -162,6 +175,9 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
     6. If it is still nondeterministic (and small), states are merged greedily wherever the product of
        the merged automaton with the automaton of ``!f`` stays empty (merging only adds words, so the
        language is then unchanged).
+    7. If it is still nondeterministic (and small), every way of keeping one successor where a state has
+       several is tried; the smallest resulting deterministic automaton that still accepts every word of
+       the previous one (a product with its co-Büchi complement, exact) replaces it.
 
     Parameters
     ----------
@@ -267,6 +283,10 @@ def _translate(f: Formula, aps: tuple[str, ...], index: dict[str, int], g: Guard
         neg = _negation(f, index, g, limits, cache)
         if neg is not None and ba.n * neg.n <= MERGE_PRODUCT:
             ba = merge_checked(ba, neg, g)
+    if 1 < ba.n <= CHOICE_STATES and _size(ba, g)[1]:
+        chosen = deterministic_choice(ba, g, limit=CHOICE_LIMIT)
+        if chosen is not None and chosen.n <= ba.n:
+            ba = chosen
     pairs = {(q, d): m for q, out in enumerate(ba.succ) for d, m in out.items()}
     try:
         name = str(name_formula)

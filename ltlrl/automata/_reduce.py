@@ -7,6 +7,7 @@ state (as Spot does), so its cost does not depend on the number of letters.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -14,8 +15,8 @@ from typing import Any
 from ltlrl._graphs import scc_ids
 from ltlrl.automata._bdd import GuardAlgebra
 
-__all__ = ["Ba", "deterministic", "intersection_nonempty", "merge_checked", "reduce_ba", "reverse_simulation",
-           "sccs", "trim"]
+__all__ = ["Ba", "deterministic", "deterministic_choice", "included_in_deterministic",
+           "intersection_nonempty", "merge_checked", "reduce_ba", "reverse_simulation", "sccs", "trim"]
 
 #: Above this many states only simulation-*equivalent* states are merged (the full preorder costs n²);
 #: deterministic automata need no more than that anyway.
@@ -385,6 +386,119 @@ def merge_checked(ba: Ba, neg: Ba, g: GuardAlgebra) -> Ba:
     if len(set(rep)) == ba.n:
         return ba
     return reduce_ba(_collapse(ba, rep, ba.acc, g), g)
+
+
+def included_in_deterministic(a: Ba, d: Ba, g: GuardAlgebra) -> bool:
+    """Whether ``L(a) ⊆ L(d)`` for a deterministic ``d`` (not necessarily complete).
+
+    ``d``'s complement is co-Büchi: a word is rejected exactly when ``d``'s one run leaves its edges (a
+    rejecting sink then reads everything) or visits accepting states finitely often. So ``a`` accepts a
+    word ``d`` rejects iff the product of ``a`` with ``d`` completed by the sink has a reachable cycle
+    through an accepting state of ``a`` on which ``d`` is never accepting: a non-trivial SCC of the
+    product restricted to the pairs where ``d`` is not accepting holding such a state. No complement
+    automaton is built.
+    """
+    sink = d.n
+    empty = g.false
+    start = (a.initial, d.initial)
+    nodes = {start: 0}
+    order = [start]
+    adj: list[list[int]] = []
+    i = 0
+    while i < len(order):
+        q, w = order[i]
+        i += 1
+        out = []
+        for q2, m in a.succ[q].items():
+            if w == sink:
+                targets = [sink]
+            else:
+                targets = []
+                rest = m
+                for w2, mw in d.succ[w].items():
+                    if (m & mw) != empty:
+                        targets.append(w2)
+                        rest = rest & ~mw
+                if rest != empty:
+                    targets.append(sink)
+            for w2 in targets:
+                y = (q2, w2)
+                j = nodes.get(y)
+                if j is None:
+                    j = nodes[y] = len(order)
+                    order.append(y)
+                out.append(j)
+        adj.append(out)
+    keep = [w == sink or not d.acc[w] for _, w in order]
+    sub = [[j for j in adj[x] if keep[j]] if keep[x] else [] for x in range(len(order))]
+    comp = sccs(len(order), sub)
+    size: dict[int, int] = {}
+    for c in comp:
+        size[c] = size.get(c, 0) + 1
+    return not any(keep[x] and a.acc[q] and (size[comp[x]] > 1 or x in sub[x])
+                   for x, (q, _) in enumerate(order))
+
+
+def _letter_regions(out: Mapping[int, Any], g: GuardAlgebra) -> list[tuple[Any, tuple[int, ...]]]:
+    """The letters of a state's edges split by which successors they lead to: ``(guard, successors)``
+    pairs with disjoint non-empty guards (BDD cells, never single letters)."""
+    empty = g.false
+    regions: list[tuple[Any, tuple[int, ...]]] = []
+    for d, m in out.items():
+        split = []
+        rest = m
+        for r, dsts in regions:
+            both = r & m
+            if both != empty:
+                split.append((both, (*dsts, d)))
+            other = r & ~m
+            if other != empty:
+                split.append((other, dsts))
+            rest = rest & ~r
+        if rest != empty:
+            split.append((rest, (d,)))
+        regions = split
+    return regions
+
+
+def deterministic_choice(ba: Ba, g: GuardAlgebra, *, limit: int) -> Ba | None:
+    """The smallest deterministic automaton with the language of ``ba`` that keeps, wherever a state has
+    several successors on some letters, only one of them; None when no choice keeps the language, or when
+    there are more than ``limit`` ways to choose.
+
+    Each choice gives a sub-automaton, which accepts at most ``L(ba)``; after :func:`reduce_ba` it is kept
+    only when it accepts at least ``L(ba)`` too, decided exactly by :func:`included_in_deterministic`. This
+    is how a successor whose language another successor on the same letters contains is dropped although
+    no direct simulation relates them (hkrss-30: an accepting state that waits for one letter, ``!p1``,
+    beside a non-accepting one that accepts that letter and more). Delayed simulation would relate them,
+    but pruning edges by it is unsound in general (Clemente & Mayr 2013); the check makes it exact.
+    """
+    regions = [_letter_regions(out, g) for out in ba.succ]
+    where = [(q, k) for q in range(ba.n) for k, (_, dsts) in enumerate(regions[q]) if len(dsts) > 1]
+    if not where:
+        return None
+    ways = 1
+    for q, k in where:
+        ways *= len(regions[q][k][1])
+    if ways > limit:
+        return None
+    best: Ba | None = None
+    for choice in itertools.product(*(regions[q][k][1] for q, k in where)):
+        pick = dict(zip(where, choice, strict=True))
+        succ: list[dict[int, Any]] = []
+        for q in range(ba.n):
+            out: dict[int, Any] = {}
+            for k, (r, dsts) in enumerate(regions[q]):
+                d = pick.get((q, k), dsts[0])
+                got = out.get(d)
+                out[d] = r if got is None else got | r
+            succ.append(out)
+        cand = reduce_ba(Ba(ba.n, ba.initial, ba.acc, tuple(succ)), g)
+        if (best is not None and cand.n >= best.n) or not deterministic(cand, g):
+            continue
+        if included_in_deterministic(ba, cand, g):
+            best = cand
+    return best
 
 
 def _little_brothers(ba: Ba, sim: Sequence[int], g: GuardAlgebra) -> Ba | None:

@@ -20,7 +20,7 @@ from ltlrl.ltl.formula import Formula, Not
 
 # label -> states the built-in translator needs where it is still above Spot's size (keep it shrinking).
 LARGER_THAN_SPOT = {
-    "dac-45": 10, "hkrss-30": 6,
+    "dac-45": 10,
 }
 SUITE = spot_suite()
 
@@ -51,8 +51,8 @@ def test_totals() -> None:
     pinned = sum(LARGER_THAN_SPOT.get(label, s) for label, _, s in SUITE)
     # 1280 before the BDD rewrite, 1260 before co-simulation, 1232 before validity checks, 1224 before
     # suspended transient states, 1223 before weak-until rewriting, 1219 before merges checked against the
-    # negation; Spot 1206
-    assert ours <= pinned and ours <= 1194
+    # negation, 1194 before deterministic choices; Spot 1206
+    assert ours <= pinned and ours <= 1193
     assert spot == 1206
 
 
