@@ -466,12 +466,13 @@ def deterministic_choice(ba: Ba, g: GuardAlgebra, *, limit: int) -> Ba | None:
     several successors on some letters, only one of them; None when no choice keeps the language, or when
     there are more than ``limit`` ways to choose.
 
-    Each choice gives a sub-automaton, which accepts at most ``L(ba)``; after :func:`reduce_ba` it is kept
-    only when it accepts at least ``L(ba)`` too, decided exactly by :func:`included_in_deterministic`. This
-    is how a successor whose language another successor on the same letters contains is dropped although
-    no direct simulation relates them (hkrss-30: an accepting state that waits for one letter, ``!p1``,
-    beside a non-accepting one that accepts that letter and more). Delayed simulation would relate them,
-    but pruning edges by it is unsound in general (Clemente & Mayr 2013); the check makes it exact.
+    Each choice gives a sub-automaton, which accepts at most ``L(ba)``; it is kept (reduced by
+    :func:`reduce_ba`) only when it accepts at least ``L(ba)`` too, decided exactly by
+    :func:`included_in_deterministic`. This is how a successor whose language another successor on the
+    same letters contains is dropped although no direct simulation relates them (hkrss-30: an accepting
+    state that waits for one letter, ``!p1``, beside a non-accepting one that accepts that letter and
+    more). Delayed simulation would relate them, but pruning edges by it is unsound in general (Clemente &
+    Mayr 2013); the check makes the pruning exact.
     """
     regions = [_letter_regions(out, g) for out in ba.succ]
     where = [(q, k) for q in range(ba.n) for k, (_, dsts) in enumerate(regions[q]) if len(dsts) > 1]
@@ -493,11 +494,12 @@ def deterministic_choice(ba: Ba, g: GuardAlgebra, *, limit: int) -> Ba | None:
                 got = out.get(d)
                 out[d] = r if got is None else got | r
             succ.append(out)
-        cand = reduce_ba(Ba(ba.n, ba.initial, ba.acc, tuple(succ)), g)
-        if (best is not None and cand.n >= best.n) or not deterministic(cand, g):
+        cand = Ba(ba.n, ba.initial, ba.acc, tuple(succ))  # deterministic by construction
+        if not included_in_deterministic(ba, cand, g):  # most choices fail here, before any reduction
             continue
-        if included_in_deterministic(ba, cand, g):
-            best = cand
+        small = reduce_ba(cand, g)
+        if (best is None or small.n < best.n) and deterministic(small, g):
+            best = small
     return best
 
 
