@@ -3,13 +3,14 @@ against a deterministic automaton they rest on."""
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from strategies import formulas
 
 from ltlrl.automata import BuchiAutomaton
 from ltlrl.automata._bdd import GuardAlgebra, algebra, no_cycle_gc
-from ltlrl.automata._builtin import CHOICE_LIMIT, _atoms, _translate_ba
+from ltlrl.automata._builtin import CHOICE_LIMIT, _atoms, _translate_ba, translate_builtin
 from ltlrl.automata._reduce import (
     Ba,
     deterministic,
@@ -18,6 +19,7 @@ from ltlrl.automata._reduce import (
     reduce_ba,
 )
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES
+from ltlrl.automata.patterns import spot_suite
 from ltlrl.ltl import evaluate, parse
 from ltlrl.ltl.formula import And, Formula, Not
 
@@ -100,3 +102,15 @@ def test_hkrss_30_reaches_spots_size() -> None:
         assert (ba.n, deterministic(ba, g), chosen.n, deterministic(chosen, g)) == (6, False, 5, True)
         assert included_in_deterministic(ba, chosen, g) and included_in_deterministic(chosen, chosen, g)
         assert deterministic_choice(ba, g, limit=1) is None  # two ways to choose: past the limit
+
+
+SUITE = {label: f for label, f, _ in spot_suite()}
+
+
+@pytest.mark.parametrize(("f", "states"), [
+    (SUITE["hkrss-30"], 5), (SUITE["dac-46"], 5), (SUITE["sb-21"], 6), (SUITE["!eh-12"], 8),
+    (parse("!F G((b R c) R a)"), 2),  # a G F formula: 4 nondeterministic states before stage 7
+], ids=["hkrss-30", "dac-46", "sb-21", "!eh-12", "GF"])
+def test_translations_that_stage_7_makes_deterministic(f: Formula, states: int) -> None:
+    a = translate_builtin(f)
+    assert (a.n_states, a.is_deterministic()) == (states, True)
