@@ -172,10 +172,11 @@ def translate_builtin(f: Formula, *, max_states: int = DEFAULT_MAX_STATES, max_e
        "little brothers" are dropped.
     5. If the result is nondeterministic, a minimal weak deterministic automaton is tried (subset
        construction, checked equivalent against the automaton of ``!f``); it is kept when not larger.
-    6. If it is still nondeterministic (and small), states are merged greedily wherever the product of
+    6. If it is still nondeterministic, states that co-simulate each other (reverse simulation) are merged.
+    7. If it is still nondeterministic (and small), states are merged greedily wherever the product of
        the merged automaton with the automaton of ``!f`` stays empty (merging only adds words, so the
        language is then unchanged).
-    7. If it is still nondeterministic (and small), every way of keeping one successor where a state has
+    8. If it is still nondeterministic (and small), every way of keeping one successor where a state has
        several is tried; the smallest resulting deterministic automaton that still accepts every word of
        the previous one (a product with its co-Büchi complement, exact) replaces it.
 

@@ -1,4 +1,4 @@
-"""Deterministic choices checked by inclusion (stage 7 of the built-in translator) and the inclusion test
+"""Deterministic choices checked by inclusion (stage 8 of the built-in translator) and the inclusion test
 against a deterministic automaton they rest on."""
 
 from __future__ import annotations
@@ -109,8 +109,8 @@ SUITE = {label: f for label, f, _ in spot_suite()}
 
 @pytest.mark.parametrize(("f", "states"), [
     (SUITE["hkrss-30"], 5), (SUITE["dac-46"], 5), (SUITE["sb-21"], 6), (SUITE["!eh-12"], 8),
-    (parse("!F G((b R c) R a)"), 2),  # a G F formula: 4 nondeterministic states before stage 7
+    (parse("!F G((b R c) R a)"), 2),  # a G F formula: 4 nondeterministic states before stage 8
 ], ids=["hkrss-30", "dac-46", "sb-21", "!eh-12", "GF"])
-def test_translations_that_stage_7_makes_deterministic(f: Formula, states: int) -> None:
+def test_translations_that_the_choices_make_deterministic(f: Formula, states: int) -> None:
     a = translate_builtin(f)
     assert (a.n_states, a.is_deterministic()) == (states, True)
