@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from strategies import formulas
 
-from ltlrl.automata import _reduce
+from ltlrl.automata import _builtin, _reduce
 from ltlrl.automata._bdd import algebra, no_cycle_gc
 from ltlrl.automata._builtin import _atoms, _translate_ba, translate_builtin
 from ltlrl.automata._reduce import Ba, _collapse, intersection_nonempty, merge_checked, thin_acceptance
@@ -138,7 +138,9 @@ def test_thinning_checks_each_flag_against_the_flags_left() -> None:
 def test_flags_not_needed_stop_hiding_a_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
     # hkrss-30: the state waiting for X !p1 is accepting only because its successor is; the state of the
     # until chain simulates it once the flag is gone (Spot's ltl2tgba -B: 5 states)
+    # (stage 8's checked deterministic choices reach 5 states another way: kept out here)
     f = parse("G(p0 & p1 & !p2 & X p2 -> X(X !p1 | p2 U !p2 U p2 U (!p1 | p3)))")
+    monkeypatch.setattr(_builtin, "deterministic_choice", lambda ba, g, limit: None)
     assert translate_builtin(f).n_states == 5
     monkeypatch.setattr(_reduce, "thin_acceptance", lambda ba: None)
     assert translate_builtin(f).n_states == 6
