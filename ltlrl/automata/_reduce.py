@@ -409,9 +409,14 @@ def merge_checked(ba: Ba, neg: Ba, g: GuardAlgebra) -> Ba:
     accepting runs, so the result accepts at least ``L(ba)``; it accepts no more exactly when its product
     with ``neg`` is empty. This finds merges no simulation relation sees (states whose languages agree only
     in the context they are reached in). A pair whose merge failed is not tried again: every later quotient
-    is coarser, so its language is larger still. Each check costs one product, so the caller keeps ``ba``
-    and ``neg`` small.
+    is coarser, so its language is larger still.
+
+    The guards are intersected once: the product of a quotient with ``neg`` is the image of the product of
+    ``ba`` with ``neg`` (a joined guard meets a guard of ``neg`` iff one of its parts does), so each check
+    is a graph search over integer pairs without BDD work (:func:`_quotient_meets`). The caller keeps ``ba``
+    and ``neg`` small (each check still visits up to ``ba.n * neg.n`` pairs).
     """
+    base = _pair_graph(ba, neg, g)
     rep = list(range(ba.n))
     for p in range(ba.n):
         for q in range(p + 1, ba.n):
@@ -419,11 +424,84 @@ def merge_checked(ba: Ba, neg: Ba, g: GuardAlgebra) -> Ba:
             if rp == rq:
                 continue
             cand = [rp if r == rq else r for r in rep]
-            if not intersection_nonempty(_collapse(ba, cand, ba.acc, g), neg, g):
+            if not _quotient_meets(ba, neg, base, cand):
                 rep = cand
     if len(set(rep)) == ba.n:
         return ba
     return reduce_ba(_collapse(ba, rep, ba.acc, g), g)
+
+
+def _pair_graph(ba: Ba, neg: Ba, g: GuardAlgebra) -> list[list[int]]:
+    """``out[s * neg.n + w]``: the pairs ``d * neg.n + w'`` with edges ``s -> d`` of ``ba`` and ``w -> w'`` of
+    ``neg`` on a common letter (every pair, reachable or not)."""
+    empty = g.false
+    m = neg.n
+    return [[d * m + dw for d, gd in ba.succ[s].items() for dw, gw in neg.succ[w].items()
+             if (gd & gw) != empty]
+            for s in range(ba.n) for w in range(m)]
+
+
+def _quotient_meets(ba: Ba, neg: Ba, base: Sequence[Sequence[int]], rep: Sequence[int]) -> bool:
+    """Whether the quotient of ``ba`` by ``rep`` (a class accepts when a member does) and ``neg`` accept a
+    common word, from ``base``, the pair graph of ``ba`` and ``neg`` (:func:`merge_checked`).
+
+    On the fly (Couvreur's SCC-based emptiness check, iterative): the search stops at the first cycle
+    that visits an accepting state of each, which is where most candidate merges fail.
+    """
+    m = neg.n
+    members: dict[int, list[int]] = {}
+    acc_class: set[int] = set()
+    for s, r in enumerate(rep):
+        members.setdefault(r, []).append(s)
+        if ba.acc[s]:
+            acc_class.add(r)
+
+    def successors(x: int) -> set[int]:
+        c, w = divmod(x, m)
+        out: set[int] = set()
+        for s in members[c]:
+            for y in base[s * m + w]:
+                d, dw = divmod(y, m)
+                out.add(rep[d] * m + dw)
+        return out
+
+    def marks(x: int) -> int:
+        c, w = divmod(x, m)
+        return (1 if c in acc_class else 0) | (2 if neg.acc[w] else 0)
+
+    start = rep[ba.initial] * m + neg.initial
+    number = {start: 0}  # DFS number while the node's SCC is open, -1 once it is closed
+    roots = [(0, marks(start))]  # (DFS number of an open SCC's root, marks seen on its cycles)
+    open_nodes = [start]
+    stack = [(start, iter(successors(start)))]
+    while stack:
+        x, todo = stack[-1]
+        for y in todo:
+            k = number.get(y)
+            if k is None:
+                number[y] = len(number)
+                roots.append((number[y], marks(y)))
+                open_nodes.append(y)
+                stack.append((y, iter(successors(y))))
+                break
+            if k >= 0:  # a cycle: every open SCC above y's joins y's
+                seen = 0
+                while roots[-1][0] > k:
+                    seen |= roots.pop()[1]
+                root, got = roots.pop()
+                roots.append((root, got | seen))
+                if got | seen == 3:
+                    return True
+        else:
+            stack.pop()
+            if roots[-1][0] == number[x]:  # x roots a finished SCC: close it
+                roots.pop()
+                while True:
+                    y = open_nodes.pop()
+                    number[y] = -1
+                    if y == x:
+                        break
+    return False
 
 
 def included_in_deterministic(a: Ba, d: Ba, g: GuardAlgebra) -> bool:

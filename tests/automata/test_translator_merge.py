@@ -11,7 +11,15 @@ from strategies import formulas
 from ltlrl.automata import _builtin, _reduce
 from ltlrl.automata._bdd import algebra, no_cycle_gc
 from ltlrl.automata._builtin import _atoms, _translate_ba, translate_builtin
-from ltlrl.automata._reduce import Ba, _collapse, intersection_nonempty, merge_checked, thin_acceptance
+from ltlrl.automata._reduce import (
+    Ba,
+    _collapse,
+    _pair_graph,
+    _quotient_meets,
+    intersection_nonempty,
+    merge_checked,
+    thin_acceptance,
+)
 from ltlrl.automata._translate_expand import DEFAULT_MAX_EDGES, DEFAULT_MAX_STATES
 from ltlrl.ltl import evaluate, parse
 from ltlrl.ltl.formula import And, Formula, Not
@@ -84,6 +92,24 @@ def test_intersection_is_nonempty_iff_the_conjunction_is_satisfiable(f: Formula,
         satisfiable = any(both.acc)  # the tableau's result is trim: no accepting state iff empty
         assert intersection_nonempty(_translate_ba(f, index, g, LIMITS), _translate_ba(h, index, g, LIMITS),
                                      g) is satisfiable
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(APS, max_depth=4), st.data())
+def test_the_on_the_fly_check_of_a_quotient_agrees_with_the_product(f: Formula, data: st.DataObject) -> None:
+    index = _index(f)
+    g = algebra(None)
+    with no_cycle_gc():
+        ba = _translate_ba(f, index, g, LIMITS)
+        neg = _translate_ba(Not(f), index, g, LIMITS)
+        base = _pair_graph(ba, neg, g)
+        for _ in range(4):
+            rep: list[int] = []  # a random partition: each state joins an earlier one's class or its own
+            for s in range(ba.n):
+                r = data.draw(st.integers(0, s))
+                rep.append(s if r == s else rep[r])
+            assert _quotient_meets(ba, neg, base, rep) is intersection_nonempty(_collapse(ba, rep, ba.acc, g),
+                                                                                 neg, g)
 
 
 def test_a_merge_that_adds_words_is_refused() -> None:
