@@ -199,8 +199,9 @@ class GuardAlgebra:
         self._aux: dict[str, Any] = {}
         self._index: dict[str, int] = {}
         self._min_cache: dict[tuple[Any, bool], int] = {}
-        self._print_cache: dict[tuple[Any, tuple[str, ...]], Formula] = {}
-        self._term_cache: dict[tuple[str, ...], dict[tuple[int, int], Formula]] = {}
+        # printed guards per BDD and printed cubes per (value, care), each per tuple of propositions
+        self._print_cache: dict[tuple[str, ...], dict[Any, Formula]] = {}
+        self._term_cache: dict[tuple[str, ...], dict[Any, Formula]] = {}
         self._cube_cache: dict[Any, tuple[int, int] | None] = {}
         self._isop_memo: dict[tuple[Any, Any], tuple[list[tuple[int, int]], Any]] = {}
         # every proposition variable first, so auxiliary (class) variables always come after all of them
@@ -320,48 +321,66 @@ class GuardAlgebra:
         >>> str(g.to_formula(g.var(0) & ~g.var(1) | g.var(2), ("a", "b", "c")))
         'a & !b | c'
         """
-        if u == self.false:
-            return FALSE
-        if u == self.true:
-            return TRUE
+        return self.to_formulas((u,), aps)[0]
+
+    @bdd_work
+    def to_formulas(self, us: Iterable[Any], aps: Sequence[str]) -> list[Formula]:
+        """``[to_formula(u, aps) for u in us]``, with the per-call bookkeeping done once."""
         if type(aps) is not tuple:
             aps = tuple(aps)
-        key = (u, aps)
-        got = self._print_cache.get(key)
-        if got is not None:
-            return got
-        cube = self._cube_cache.get(u, 0)
-        if cube == 0:
-            cube = self.as_cube(u)
-        if cube is not None:
-            out = self._term(aps, cube)  # type: ignore[arg-type]
-        else:
-            sup = self.support(u)
-            if len(sup) <= EXACT_PRINT_SUPPORT:
-                terms = minimal_cover(self.minterms(u, sup), sup)
-            else:
-                terms = self.isop(u)
-            if len(terms) > 1:
-                terms = sorted(terms, key=term_key)
-            out = self._term(aps, terms[0])
-            for t in terms[1:]:
-                out = Or(out, self._term(aps, t))
-        if len(self._print_cache) > CACHE_LIMIT:
-            self._print_cache.clear()
-        self._print_cache[key] = out
+        printed = self._per_aps(self._print_cache, aps)
+        terms = self._per_aps(self._term_cache, aps)
+        cubes = self._cube_cache
+        true, false = self.true, self.false
+        out: list[Formula] = []
+        for u in us:
+            got = printed.get(u)
+            if got is None:
+                if u == false:
+                    got = FALSE
+                elif u == true:
+                    got = TRUE
+                else:
+                    cube = cubes.get(u, 0)
+                    if cube == 0:
+                        cube = self.as_cube(u)
+                    got = self._print(u, aps, terms) if cube is None else self._term(aps, cube, terms)  # type: ignore[arg-type]
+                if len(printed) > CACHE_LIMIT:
+                    printed.clear()
+                printed[u] = got
+            out.append(got)
         return out
 
-    def _term(self, aps: tuple[str, ...], cube: tuple[int, int]) -> Formula:
+    @staticmethod
+    def _per_aps(caches: dict[tuple[str, ...], dict[Any, Formula]], aps: tuple[str, ...]
+                 ) -> dict[Any, Formula]:
+        """The cache of ``caches`` for the propositions ``aps`` (made on first use)."""
+        got = caches.get(aps)
+        if got is None:
+            if len(caches) > 64:
+                caches.clear()
+            got = caches[aps] = {}
+        return got
+
+    def _print(self, u: Any, aps: tuple[str, ...], cache: dict[tuple[int, int], Formula]) -> Formula:
+        """The minimized DNF of a guard that is not a cube."""
+        sup = self.support(u)
+        exact = len(sup) <= EXACT_PRINT_SUPPORT
+        terms = minimal_cover(self.minterms(u, sup), sup) if exact else self.isop(u)
+        if len(terms) > 1:
+            terms = sorted(terms, key=term_key)
+        out = self._term(aps, terms[0], cache)
+        for t in terms[1:]:
+            out = Or(out, self._term(aps, t, cache))
+        return out
+
+    def _term(self, aps: tuple[str, ...], cube: tuple[int, int], cache: dict[tuple[int, int], Formula]
+              ) -> Formula:
         """``term_formula(aps, cube)``, built on the remembered formula of the cube without its last literal.
 
         The cube guards of one automaton share their prefixes (``p1 & !p2 & p3``, ``p1 & !p2 & !p3``, ...), so
-        this makes one conjunction node per guard instead of one per literal.
+        this makes one conjunction node per guard instead of one per literal. ``cache`` is ``aps``'s.
         """
-        cache = self._term_cache.get(aps)
-        if cache is None:
-            if len(self._term_cache) > 64:
-                self._term_cache.clear()
-            cache = self._term_cache[aps] = {}
         got = cache.get(cube)
         if got is not None:
             return got
@@ -374,7 +393,7 @@ class GuardAlgebra:
             rest = (value & ~top, care ^ top)
             prefix = cache.get(rest)
             if prefix is None:
-                prefix = self._term(aps, rest)
+                prefix = self._term(aps, rest, cache)
             got = And(prefix, literal(aps[j], bool(value & top)))
         if len(cache) > CACHE_LIMIT:
             cache.clear()
@@ -393,26 +412,52 @@ class GuardAlgebra:
         return got
 
     def _as_cube(self, u: Any) -> tuple[int, int] | None:
-        value = care = 0
-        neg = False
+        """Walk down the one non-false branch of each node until a node whose answer is remembered.
+
+        Every node passed is a subfunction of ``u`` and is remembered too: the guards of one automaton
+        share their lower parts (``!p1 & p2 & !p3`` and ``p2 & !p3``, ...), so most walks stop after a step.
+        """
         true, false = self.true, self.false
+        memo = self._cube_cache
+        path: list[tuple[Any, int, bool]] = []
+        got: tuple[int, int] | None
         while True:
             if u == true:
-                return None if neg else (value, care)
+                got = (0, 0)
+                break
             if u == false:
-                return (value, care) if neg else None
-            neg ^= u.negated
+                got = None
+                break
+            if path:
+                got = memo.get(u, 0)  # type: ignore[arg-type]
+                if got != 0:
+                    break
             lo, hi = u.low, u.high
+            if u.negated:
+                lo, hi = ~lo, ~hi
             bit = 1 << u.level  # a proposition's level is its index
-            care |= bit
-            dead = true if neg else false  # the branch that is false once the pending negation applies
-            if lo == dead:
-                value |= bit
+            if lo == false:
+                path.append((u, bit, True))
                 u = hi
-            elif hi == dead:
+            elif hi == false:
+                path.append((u, bit, False))
                 u = lo
             else:
-                return None
+                got = None
+                path.append((u, 0, False))
+                break
+        if got is None:
+            for v, _, _ in path[1:]:
+                memo[v] = None
+            return None
+        value, care = got
+        for v, bit, positive in reversed(path):
+            care |= bit
+            if positive:
+                value |= bit
+            got = (value, care)
+            memo[v] = got
+        return got
 
     def minterms(self, u: Any, sup: Sequence[int]) -> set[int]:
         """The letters of ``u`` restricted to the support ``sup`` (other bits 0)."""
@@ -509,19 +554,20 @@ class GuardAlgebra:
 
         With ``fewest``: the letter with fewest true propositions, then the smallest code.
         """
+        cube = self._cube_cache.get(u, 0)
+        if cube == 0:
+            cube = None if u == self.false else self.as_cube(u)
+        if cube is not None:  # a conjunction of literals: its positive literals, nothing else, are true
+            return cube[0]  # type: ignore[index]
         cached = self._min_cache.get((u, fewest))
         if cached is not None:
             return cached
-        cube = None if u == self.false else self.as_cube(u)
-        if cube is not None:  # a conjunction of literals: its positive literals, nothing else, are true
-            res = cube[0]
-        else:
-            memo: dict[tuple[Any, bool], tuple[int, int] | None] = {}
-            try:
-                got = self._best_letter(u, memo, neg=False, fewest=fewest)
-            finally:
-                memo.clear()
-            res = -1 if got is None else got[1]
+        memo: dict[tuple[Any, bool], tuple[int, int] | None] = {}
+        try:
+            got = self._best_letter(u, memo, neg=False, fewest=fewest)
+        finally:
+            memo.clear()
+        res = -1 if got is None else got[1]
         if len(self._min_cache) > CACHE_LIMIT:
             self._min_cache.clear()
         self._min_cache[(u, fewest)] = res

@@ -607,8 +607,8 @@ class Pool:
         for m1, n1, p1 in left:
             for m2, n2, p2 in right:
                 m = m1 & m2
-                if m != empty:
-                    out.append((m, n1 | n2, p1 | p2))
+                if m != empty:  # an empty set adds nothing: keep the other one (and its hash, computed once)
+                    out.append((m, n1 | n2 if n2 else n1, p1 | p2 if p2 else p1))
         return self.reduce_terms(out)
 
     def reduce_terms(self, terms: list[Term]) -> list[Term]:
@@ -736,13 +736,21 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
                 _too_large(max_states, max_edges, len(states), n_edges + len(terms))
             if j + 1 < len(order) and len(prefix_memo) < PREFIX_MEMO_LIMIT:
                 prefix_memo[tuple(order[:j + 1])] = terms
+        # the products left ``terms`` reduced, and reducing is idempotent: only when canonical forms
+        # change a term's obligations (or drop it) can terms merge or dominate anew
         canon_terms: list[Term] = []
+        changed = False
         for m, n, p in terms:
             c = canon(n)
-            if c is not None:
+            if c is None:
+                changed = True
+            else:
+                changed = changed or c != n
                 canon_terms.append((m, c, p))
+        if changed:
+            canon_terms = pool.reduce_terms(canon_terms)
         out: list[tuple[Any, int, int]] = []
-        for m, n, p in pool.reduce_terms(canon_terms):
+        for m, n, p in canon_terms:
             dst = index.get(n)
             if dst is None:
                 dst = index[n] = len(states)

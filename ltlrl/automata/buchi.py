@@ -177,7 +177,8 @@ class BuchiAutomaton:
         g = guards if guards is not None else algebra()
         aps = tuple(aps)
         kept = {k: u for k, u in sorted(pairs.items()) if u != g.false}
-        edges = tuple((s, g.to_formula(u, aps), d) for (s, d), u in kept.items())
+        printed = g.to_formulas(kept.values(), aps)
+        edges = tuple((s, f, d) for (s, d), f in zip(kept, printed, strict=True))
         token = _TRUSTED.set(True)
         try:
             aut = cls(aps, n_states, initial, frozenset(accepting), edges, name)
