@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 __all__ = ["scc_ids"]
 
@@ -31,24 +31,23 @@ def scc_ids(graph: Sequence[Sequence[int]]) -> list[int]:
     for root in range(n):
         if index[root] != -1:
             continue
-        work: list[tuple[int, int]] = [(root, 0)]
+        # one frame per node on the DFS path: the node and the iterator over its successors left to visit
+        work: list[tuple[int, Iterator[int]]] = [(root, iter(graph[root]))]
         index[root] = low[root] = counter
         counter += 1
         stack.append(root)
         on_stack[root] = True
         while work:
-            v, k = work[-1]
-            succ = graph[v]
-            if k < len(succ):
-                work[-1] = (v, k + 1)
-                w = succ[k]
+            v, succ = work[-1]
+            for w in succ:
                 if index[w] == -1:
                     index[w] = low[w] = counter
                     counter += 1
                     stack.append(w)
                     on_stack[w] = True
-                    work.append((w, 0))
-                elif on_stack[w] and index[w] < low[v]:
+                    work.append((w, iter(graph[w])))
+                    break
+                if on_stack[w] and index[w] < low[v]:
                     low[v] = index[w]
             else:
                 work.pop()

@@ -59,11 +59,12 @@ def _renumber(ba: Ba, keep: Sequence[int], g: GuardAlgebra) -> Ba:
         q = order[i]
         i += 1
         out = ba.succ[q]
-        for dst in sorted(out, key=lambda d: (g.min_letter(out[d]), d)):
+        for _, dst in sorted([(g.min_letter(m), d) for d, m in out.items()]):
             if dst in allowed and dst not in pos and out[dst] != empty:
                 pos[dst] = len(order)
                 order.append(dst)
-    succ = tuple({pos[d]: m for d, m in sorted(ba.succ[q].items()) if d in pos and m != empty} for q in order)
+    succ = tuple({pos[d]: m for d in sorted(out) if d in pos and (m := out[d]) != empty}
+                 for out in (ba.succ[q] for q in order))
     return Ba(len(order), 0, tuple(ba.acc[q] for q in order), succ)
 
 
@@ -646,10 +647,11 @@ def deterministic(ba: Ba, g: GuardAlgebra) -> bool:
     if ba.det is not None:
         return ba.det
     got = True
+    empty = g.false
     for out in ba.succ:
-        seen = g.false
+        seen = empty
         for m in out.values():
-            if (seen & m) != g.false:
+            if (seen & m) != empty:
                 got = False
                 break
             seen = seen | m

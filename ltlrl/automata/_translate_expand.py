@@ -699,24 +699,25 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
     AutomatonTooLarge
         When the exploration passes ``max_states`` states or ``max_edges`` edges.
     """
-    canon_memo: dict[frozenset[int], frozenset[int] | None] = {}
+    canon_memo: dict[frozenset[int], tuple[frozenset[int] | None, bool]] = {}
 
-    def canon(obligations: frozenset[int]) -> frozenset[int] | None:
-        got = canon_memo.get(obligations, ())
-        if got != ():
-            return got  # type: ignore[return-value]
-        node = pool.and_(*obligations)
-        res = None if node == pool.false else pool.conjuncts(node)
-        canon_memo[obligations] = res
-        return res
+    def canon(obligations: frozenset[int]) -> tuple[frozenset[int] | None, bool]:
+        """The canonical form of a conjunction of obligations (None: false), and whether it differs."""
+        got = canon_memo.get(obligations)
+        if got is None:
+            node = pool.and_(*obligations)
+            res = None if node == pool.false else pool.conjuncts(node)
+            got = canon_memo[obligations] = (res, res != obligations)
+        return got
 
-    start = canon(pool.conjuncts(root))
+    start = canon(pool.conjuncts(root))[0]
     if start is None:
         return None
     prefix_memo: dict[tuple[int, ...], list[Term]] = {}
     index: dict[frozenset[int], int] = {start: 0}
     states: list[frozenset[int]] = [start]
     ev_index: dict[int, int] = {}
+    bits_memo: dict[frozenset[int], int] = {}  # postponed eventualities -> their bitmask
     all_edges: list[tuple[tuple[Any, int, int], ...]] = []
     n_edges = 0
     i = 0
@@ -741,11 +742,9 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
         canon_terms: list[Term] = []
         changed = False
         for m, n, p in terms:
-            c = canon(n)
-            if c is None:
-                changed = True
-            else:
-                changed = changed or c != n
+            c, differs = canon_memo.get(n) or canon(n)
+            changed = changed or differs
+            if c is not None:
                 canon_terms.append((m, c, p))
         if changed:
             canon_terms = pool.reduce_terms(canon_terms)
@@ -757,12 +756,15 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
                 states.append(n)
                 if len(states) > max_states:
                     _too_large(max_states, max_edges, len(states), n_edges + len(out))
-            bits = 0
-            for e in p:
-                slot = ev_index.get(e)
-                if slot is None:
-                    slot = ev_index[e] = len(ev_index)
-                bits |= 1 << slot
+            bits = bits_memo.get(p)
+            if bits is None:
+                bits = 0
+                for e in p:
+                    slot = ev_index.get(e)
+                    if slot is None:
+                        slot = ev_index[e] = len(ev_index)
+                    bits |= 1 << slot
+                bits_memo[p] = bits
             out.append((m, dst, bits))
         n_edges += len(out)
         if n_edges > max_edges:

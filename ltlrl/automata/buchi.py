@@ -176,7 +176,8 @@ class BuchiAutomaton:
         """
         g = guards if guards is not None else algebra()
         aps = tuple(aps)
-        kept = {k: u for k, u in sorted(pairs.items()) if u != g.false}
+        empty = g.false
+        kept = {k: u for k in sorted(pairs) if (u := pairs[k]) != empty}
         printed = g.to_formulas(kept.values(), aps)
         edges = tuple((s, f, d) for (s, d), f in zip(kept, printed, strict=True))
         token = _TRUSTED.set(True)
