@@ -23,7 +23,6 @@ from ltlrl.automata._guards import literal, minimal_cover, term_formula, term_ke
 from ltlrl.errors import DependencyNotInstalled, InvalidAutomatonError, UnknownBackendError
 from ltlrl.ltl.formula import (
     FALSE,
-    TRUE,
     And,
     Atom,
     Const,
@@ -331,20 +330,22 @@ class GuardAlgebra:
         printed = self._per_aps(self._print_cache, aps)
         terms = self._per_aps(self._term_cache, aps)
         cubes = self._cube_cache
-        true, false = self.true, self.false
+        false = self.false
         out: list[Formula] = []
         for u in us:
             got = printed.get(u)
             if got is None:
-                if u == false:
+                cube = cubes.get(u, 0)
+                if cube == 0:
+                    cube = None if u == false else self.as_cube(u)
+                if cube is not None:  # ``true`` is the empty cube
+                    got = terms.get(cube)
+                    if got is None:
+                        got = self._term(aps, cube, terms)  # type: ignore[arg-type]
+                elif u == false:
                     got = FALSE
-                elif u == true:
-                    got = TRUE
                 else:
-                    cube = cubes.get(u, 0)
-                    if cube == 0:
-                        cube = self.as_cube(u)
-                    got = self._print(u, aps, terms) if cube is None else self._term(aps, cube, terms)  # type: ignore[arg-type]
+                    got = self._print(u, aps, terms)
                 if len(printed) > CACHE_LIMIT:
                     printed.clear()
                 printed[u] = got
@@ -399,6 +400,13 @@ class GuardAlgebra:
             cache.clear()
         cache[cube] = got
         return got
+
+    def cube_memo(self) -> dict[Any, tuple[int, int] | None]:
+        """The memo of :meth:`as_cube` (BDD -> cube or None); a caller that conjoins two known cubes may
+        record the result, ``(value1 | value2, care1 | care2)``, when it is not ``false``."""
+        if len(self._cube_cache) > CACHE_LIMIT:
+            self._cube_cache.clear()
+        return self._cube_cache
 
     def as_cube(self, u: Any) -> tuple[int, int] | None:
         """``(value, care)`` when ``u`` is a conjunction of literals, else None (remembered per BDD)."""

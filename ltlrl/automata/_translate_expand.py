@@ -63,6 +63,8 @@ class Pool:
         self.full = guards.true
         self.empty = guards.false
         self.ap_mask = [guards.var(j) for j in range(n_aps)]
+        for u in [self.full, *self.ap_mask, *(~v for v in self.ap_mask)]:
+            guards.as_cube(u)  # the cubes the expansions start from (product extends the memo)
         self.kind: list[int] = []
         self.a: list[object] = []
         self.b: list[int] = []
@@ -604,11 +606,17 @@ class Pool:
         """Pairwise conjunction of two term lists."""
         out: list[Term] = []
         empty = self.empty
+        # a conjunction of two known cubes is the cube of their literals: remembered, so that printing
+        # and ordering the guards (min_letter) need not walk the BDD
+        cubes = self.g.cube_memo()
         for m1, n1, p1 in left:
+            c1 = cubes.get(m1)
             for m2, n2, p2 in right:
                 m = m1 & m2
                 if m != empty:  # an empty set adds nothing: keep the other one (and its hash, computed once)
                     out.append((m, n1 | n2 if n2 else n1, p1 | p2 if p2 else p1))
+                    if c1 is not None and (c2 := cubes.get(m2)) is not None:
+                        cubes[m] = (c1[0] | c2[0], c1[1] | c2[1])
         return self.reduce_terms(out)
 
     def reduce_terms(self, terms: list[Term]) -> list[Term]:
