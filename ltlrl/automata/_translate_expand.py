@@ -63,6 +63,8 @@ class Pool:
         self.full = guards.true
         self.empty = guards.false
         self.ap_mask = [guards.var(j) for j in range(n_aps)]
+        for u in [self.full, *self.ap_mask, *(~v for v in self.ap_mask)]:
+            guards.as_cube(u)  # the cubes the expansions start from (product extends the memo)
         self.kind: list[int] = []
         self.a: list[object] = []
         self.b: list[int] = []
@@ -604,11 +606,17 @@ class Pool:
         """Pairwise conjunction of two term lists."""
         out: list[Term] = []
         empty = self.empty
+        # a conjunction of two known cubes is the cube of their literals: remembered, so that printing
+        # and ordering the guards (min_letter) need not walk the BDD
+        cubes = self.g.cube_memo()
         for m1, n1, p1 in left:
+            c1 = cubes.get(m1)
             for m2, n2, p2 in right:
                 m = m1 & m2
-                if m != empty:
-                    out.append((m, n1 | n2, p1 | p2))
+                if m != empty:  # an empty set adds nothing: keep the other one (and its hash, computed once)
+                    out.append((m, n1 | n2 if n2 else n1, p1 | p2 if p2 else p1))
+                    if c1 is not None and (c2 := cubes.get(m2)) is not None:
+                        cubes[m] = (c1[0] | c2[0], c1[1] | c2[1])
         return self.reduce_terms(out)
 
     def reduce_terms(self, terms: list[Term]) -> list[Term]:
@@ -699,24 +707,25 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
     AutomatonTooLarge
         When the exploration passes ``max_states`` states or ``max_edges`` edges.
     """
-    canon_memo: dict[frozenset[int], frozenset[int] | None] = {}
+    canon_memo: dict[frozenset[int], tuple[frozenset[int] | None, bool]] = {}
 
-    def canon(obligations: frozenset[int]) -> frozenset[int] | None:
-        got = canon_memo.get(obligations, ())
-        if got != ():
-            return got  # type: ignore[return-value]
-        node = pool.and_(*obligations)
-        res = None if node == pool.false else pool.conjuncts(node)
-        canon_memo[obligations] = res
-        return res
+    def canon(obligations: frozenset[int]) -> tuple[frozenset[int] | None, bool]:
+        """The canonical form of a conjunction of obligations (None: false), and whether it differs."""
+        got = canon_memo.get(obligations)
+        if got is None:
+            node = pool.and_(*obligations)
+            res = None if node == pool.false else pool.conjuncts(node)
+            got = canon_memo[obligations] = (res, res != obligations)
+        return got
 
-    start = canon(pool.conjuncts(root))
+    start = canon(pool.conjuncts(root))[0]
     if start is None:
         return None
     prefix_memo: dict[tuple[int, ...], list[Term]] = {}
     index: dict[frozenset[int], int] = {start: 0}
     states: list[frozenset[int]] = [start]
     ev_index: dict[int, int] = {}
+    bits_memo: dict[frozenset[int], int] = {}  # postponed eventualities -> their bitmask
     all_edges: list[tuple[tuple[Any, int, int], ...]] = []
     n_edges = 0
     i = 0
@@ -736,25 +745,34 @@ def build_tgba(pool: Pool, root: int, *, max_states: int = DEFAULT_MAX_STATES,
                 _too_large(max_states, max_edges, len(states), n_edges + len(terms))
             if j + 1 < len(order) and len(prefix_memo) < PREFIX_MEMO_LIMIT:
                 prefix_memo[tuple(order[:j + 1])] = terms
+        # the products left ``terms`` reduced, and reducing is idempotent: only when canonical forms
+        # change a term's obligations (or drop it) can terms merge or dominate anew
         canon_terms: list[Term] = []
+        changed = False
         for m, n, p in terms:
-            c = canon(n)
+            c, differs = canon_memo.get(n) or canon(n)
+            changed = changed or differs
             if c is not None:
                 canon_terms.append((m, c, p))
+        if changed:
+            canon_terms = pool.reduce_terms(canon_terms)
         out: list[tuple[Any, int, int]] = []
-        for m, n, p in pool.reduce_terms(canon_terms):
+        for m, n, p in canon_terms:
             dst = index.get(n)
             if dst is None:
                 dst = index[n] = len(states)
                 states.append(n)
                 if len(states) > max_states:
                     _too_large(max_states, max_edges, len(states), n_edges + len(out))
-            bits = 0
-            for e in p:
-                slot = ev_index.get(e)
-                if slot is None:
-                    slot = ev_index[e] = len(ev_index)
-                bits |= 1 << slot
+            bits = bits_memo.get(p)
+            if bits is None:
+                bits = 0
+                for e in p:
+                    slot = ev_index.get(e)
+                    if slot is None:
+                        slot = ev_index[e] = len(ev_index)
+                    bits |= 1 << slot
+                bits_memo[p] = bits
             out.append((m, dst, bits))
         n_edges += len(out)
         if n_edges > max_edges:
