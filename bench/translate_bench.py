@@ -15,15 +15,12 @@ Usage::
 
 Prints markdown and the command that reproduces it; exits 1 if a target row takes >= 1 s of CPU or has more
 states than before. Times are CPU seconds of this process (``time.process_time``), which a busy machine does
-not inflate; each target and sweep translation starts after ``gc.collect()``, so a collection of earlier
-formulas' garbage does not land on it (one did: an 8-state sweep row at 0.8 s); ``lbt`` runs as a
-subprocess and is timed by its own CPU time (``resource.getrusage``).
+not inflate; ``lbt`` runs as a subprocess and is timed by its own CPU time (``resource.getrusage``).
 """
 
 from __future__ import annotations
 
 import argparse
-import gc
 import os
 import resource
 import shutil
@@ -182,18 +179,14 @@ def run_lbt(f: Formula, timeout: float) -> tuple[int | None, float | None]:
 
 # -- measurement -------------------------------------------------------------------------------------------
 
-def measure(f: Formula, repeat: int, *, collect: bool = False) -> tuple[float, int, int, bool]:
+def measure(f: Formula, repeat: int) -> tuple[float, int, int, bool]:
     """Median CPU seconds, states, edges, deterministic.
 
     The first run is cold; later ones may find printed guards in ltlrl's caches (``--repeat 1``: cold only).
-    With ``collect`` (the targets), each run starts after ``gc.collect()``: a collection of earlier
-    formulas' garbage is not this translation's cost.
     """
     cpu = []
     aut = None
     for _ in range(repeat):
-        if collect:
-            gc.collect()
         c0 = time.process_time()
         aut = translate_builtin(f)
         cpu.append(time.process_time() - c0)
@@ -258,7 +251,7 @@ def targets_section(repeat: int, lbt_timeout: float) -> bool:
     ok = True
     for name, build, n, st_before, s_before in TARGETS:
         f = parse(build(n))
-        secs, states, _e, _d = measure(f, repeat, collect=True)
+        secs, states, _e, _d = measure(f, repeat)
         lbt_states, lbt_s = run_lbt(f, lbt_timeout)
         aps = len({a for a in to_string(f).replace("(", " ").replace(")", " ").split()
                    if a[0].isalpha() and a not in ("U", "F", "G", "X", "R", "W", "M")})
@@ -269,7 +262,6 @@ def targets_section(repeat: int, lbt_timeout: float) -> bool:
               f"{s_before if s_before is not None else '> 60'} | {states} | {secs:.3f} | "
               f"{lbt_states if lbt_states is not None else '—'} | {_lbt_time(lbt_s, lbt_timeout)} |")
     f = parse(and_f(14))
-    gc.collect()
     c0 = time.process_time()
     try:
         translate_builtin(f)
@@ -295,7 +287,6 @@ def sweeps_section(budget: float, lbt_timeout: float, plot: Path | None) -> None
             f = parse(build(n))
             line = [name.replace("|", "\\|"), str(n), str(props(n))]
             if not stop_ours:
-                gc.collect()  # as in measure()
                 c0 = time.process_time()
                 try:
                     states = translate_builtin(f).n_states
