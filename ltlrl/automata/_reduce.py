@@ -8,7 +8,7 @@ state (as Spot does), so its cost does not depend on the number of letters.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -363,29 +363,38 @@ def _collapse(ba: Ba, rep: Sequence[int], acc_of: Sequence[bool], g: GuardAlgebr
     return _renumber(Ba(ba.n, rep[ba.initial], tuple(acc), tuple(succ)), sorted(set(rep)), g)
 
 
-def intersection_nonempty(a: Ba, b: Ba, g: GuardAlgebra) -> bool:
-    """Whether some word is accepted by both ``a`` and ``b``: a reachable cycle of their product visits an
-    accepting state of each (an SCC of the product holding both kinds)."""
-    start = (a.initial, b.initial)
+def _explore(start: tuple[int, int], successors: Callable[[tuple[int, int]], Iterable[tuple[int, int]]]
+             ) -> tuple[list[tuple[int, int]], list[list[int]]]:
+    """The pairs reachable from ``start``, numbered breadth-first, and their successor lists (by number)."""
     nodes = {start: 0}
     order = [start]
     adj: list[list[int]] = []
-    empty = g.false
     i = 0
     while i < len(order):
-        q, w = order[i]
-        i += 1
         out = []
-        for d, m in a.succ[q].items():
-            for dw, mw in b.succ[w].items():
-                if (m & mw) != empty:
-                    y = (d, dw)
-                    j = nodes.get(y)
-                    if j is None:
-                        j = nodes[y] = len(order)
-                        order.append(y)
-                    out.append(j)
+        for y in successors(order[i]):
+            j = nodes.get(y)
+            if j is None:
+                j = nodes[y] = len(order)
+                order.append(y)
+            out.append(j)
         adj.append(out)
+        i += 1
+    return order, adj
+
+
+def intersection_nonempty(a: Ba, b: Ba, g: GuardAlgebra) -> bool:
+    """Whether some word is accepted by both ``a`` and ``b``: a reachable cycle of their product visits an
+    accepting state of each (an SCC of the product holding both kinds)."""
+    empty = g.false
+
+    def successors(x: tuple[int, int]) -> Iterator[tuple[int, int]]:
+        for d, m in a.succ[x[0]].items():
+            for dw, mw in b.succ[x[1]].items():
+                if (m & mw) != empty:
+                    yield d, dw
+
+    order, adj = _explore((a.initial, b.initial), successors)
     comp = sccs(len(order), adj)
     size: dict[int, int] = {}
     for c in comp:
@@ -517,35 +526,22 @@ def included_in_deterministic(a: Ba, d: Ba, g: GuardAlgebra) -> bool:
     """
     sink = d.n
     empty = g.false
-    start = (a.initial, d.initial)
-    nodes = {start: 0}
-    order = [start]
-    adj: list[list[int]] = []
-    i = 0
-    while i < len(order):
-        q, w = order[i]
-        i += 1
-        out = []
+
+    def successors(x: tuple[int, int]) -> Iterator[tuple[int, int]]:
+        q, w = x
         for q2, m in a.succ[q].items():
             if w == sink:
-                targets = [sink]
-            else:
-                targets = []
-                rest = m
-                for w2, mw in d.succ[w].items():
-                    if (m & mw) != empty:
-                        targets.append(w2)
-                        rest = rest & ~mw
-                if rest != empty:
-                    targets.append(sink)
-            for w2 in targets:
-                y = (q2, w2)
-                j = nodes.get(y)
-                if j is None:
-                    j = nodes[y] = len(order)
-                    order.append(y)
-                out.append(j)
-        adj.append(out)
+                yield q2, sink
+                continue
+            rest = m
+            for w2, mw in d.succ[w].items():
+                if (m & mw) != empty:
+                    yield q2, w2
+                    rest = rest & ~mw
+            if rest != empty:
+                yield q2, sink
+
+    order, adj = _explore((a.initial, d.initial), successors)
     keep = [w == sink or not d.acc[w] for _, w in order]
     sub = [[j for j in adj[x] if keep[j]] if keep[x] else [] for x in range(len(order))]
     comp = sccs(len(order), sub)
