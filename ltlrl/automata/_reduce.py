@@ -8,7 +8,7 @@ state (as Spot does), so its cost does not depend on the number of letters.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -385,7 +385,7 @@ def _explore(start: tuple[int, int], successors: Callable[[tuple[int, int]], Ite
 
 def intersection_nonempty(a: Ba, b: Ba, g: GuardAlgebra) -> bool:
     """Whether some word is accepted by both ``a`` and ``b``: a reachable cycle of their product visits an
-    accepting state of each (an SCC of the product holding both kinds)."""
+    accepting state of each (:func:`_marked_cycle`)."""
     empty = g.false
 
     def successors(x: tuple[int, int]) -> Iterator[tuple[int, int]]:
@@ -394,21 +394,10 @@ def intersection_nonempty(a: Ba, b: Ba, g: GuardAlgebra) -> bool:
                 if (m & mw) != empty:
                     yield d, dw
 
-    order, adj = _explore((a.initial, b.initial), successors)
-    comp = sccs(len(order), adj)
-    size: dict[int, int] = {}
-    for c in comp:
-        size[c] = size.get(c, 0) + 1
-    seen_a: set[int] = set()
-    seen_b: set[int] = set()
-    for x, (q, w) in enumerate(order):
-        c = comp[x]
-        if size[c] > 1 or x in adj[x]:
-            if a.acc[q]:
-                seen_a.add(c)
-            if b.acc[w]:
-                seen_b.add(c)
-    return not seen_a.isdisjoint(seen_b)
+    def marks(x: tuple[int, int]) -> int:
+        return (1 if a.acc[x[0]] else 0) | (2 if b.acc[x[1]] else 0)
+
+    return _marked_cycle((a.initial, b.initial), successors, marks)
 
 
 def merge_checked(ba: Ba, neg: Ba, g: GuardAlgebra) -> Ba:
@@ -453,11 +442,8 @@ def _pair_graph(ba: Ba, neg: Ba, g: GuardAlgebra) -> list[list[int]]:
 
 def _quotient_meets(ba: Ba, neg: Ba, base: Sequence[Sequence[int]], rep: Sequence[int]) -> bool:
     """Whether the quotient of ``ba`` by ``rep`` (a class accepts when a member does) and ``neg`` accept a
-    common word, from ``base``, the pair graph of ``ba`` and ``neg`` (:func:`merge_checked`).
-
-    On the fly (Couvreur's SCC-based emptiness check, iterative): the search stops at the first cycle
-    that visits an accepting state of each, which is where most candidate merges fail.
-    """
+    common word, from ``base``, the pair graph of ``ba`` and ``neg`` (:func:`merge_checked`); pairs are
+    the integers ``class * neg.n + state``."""
     m = neg.n
     members: dict[int, list[int]] = {}
     acc_class: set[int] = set()
@@ -479,7 +465,16 @@ def _quotient_meets(ba: Ba, neg: Ba, base: Sequence[Sequence[int]], rep: Sequenc
         c, w = divmod(x, m)
         return (1 if c in acc_class else 0) | (2 if neg.acc[w] else 0)
 
-    start = rep[ba.initial] * m + neg.initial
+    return _marked_cycle(rep[ba.initial] * m + neg.initial, successors, marks)
+
+
+def _marked_cycle(start: Hashable, successors: Callable[[Any], Iterable[Any]], marks: Callable[[Any], int]
+                  ) -> bool:
+    """Whether a cycle reachable from ``start`` visits nodes whose ``marks`` (bits 1 and 2) make 3 together.
+
+    On the fly (Couvreur's SCC-based emptiness check, iterative): the search stops at the first such
+    cycle, which is where most candidate merges of :func:`merge_checked` fail.
+    """
     number = {start: 0}  # DFS number while the node's SCC is open, -1 once it is closed
     roots = [(0, marks(start))]  # (DFS number of an open SCC's root, marks seen on its cycles)
     open_nodes = [start]

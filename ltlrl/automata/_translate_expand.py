@@ -199,14 +199,11 @@ class Pool:
                 if self.kind[f] != U or f == gf:
                     continue
                 b = self.b[f]
-                if self.a[f] == a:
-                    pass
-                elif self.a[f] == self.true:
-                    rest = self.conjuncts(b) - {na}
-                    if len(rest) == len(self.conjuncts(b)) or not all(self.eventual[x] for x in rest):
+                if self.a[f] != a:  # else F(!a & e): b has the conjunct !a, every other one eventual
+                    parts = self.conjuncts(b)
+                    if self.a[f] != self.true or na not in parts or not all(
+                            self.eventual[x] for x in parts if x != na):
                         continue
-                else:
-                    continue
                 out = set(flat) - {gf, f}
                 out.add(self.release(b, self.or_(b, a)))  # a W b = b R (b | a)
                 return self._weak_untils(out)
